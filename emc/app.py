@@ -1,0 +1,194 @@
+"""What `python -m emc.escape` and `python -m emc.hospital` share: arguments, checks,
+the simulator as IO, the blocks, the loop, the report and the exit status.
+
+This is the only place that chooses the IO: the simulator today, a robot tomorrow.
+Exit status: 0 won, 1 lost, 2 bad input (nothing was run).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+import traceback
+from pathlib import Path
+from typing import Callable, Sequence
+
+from emc.config import Config, ConfigError, load_config
+from emc.perceptor.perceptor import Perceptor
+from emc.world_file import World, WorldFileError, load_world, parse_map
+from emc.world_model import WorldModel
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+EXIT_WON, EXIT_LOST, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class BadInput(Exception):
+    """Something the user handed in cannot be used; nothing has run yet."""
+
+
+def default_world(name: str) -> Path:
+    """`maps/NAME` of the working directory if there is one, else of this checkout."""
+    local = Path("maps") / name
+    return local if local.exists() else REPO_ROOT / "maps" / name
+
+
+def build_parser(challenge: str, description: str) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=f"python -m emc.{challenge}", description=description)
+    if challenge == "hospital":
+        parser.add_argument("cabinets", nargs="+", metavar="CABINET",
+                            help="cabinet ids to visit, in order (their index in the map's `cabinets`)")
+    default = default_world(f"{challenge}_2019.json")
+    parser.add_argument("--world", default=str(default), help=f"world file (default: {default.relative_to(REPO_ROOT) if default.is_relative_to(REPO_ROOT) else default})")
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the simulator (default 0)")
+    parser.add_argument("--config", help="TOML file overriding any subset of emc/config.toml")
+    parser.add_argument("--report", help="write the run report (JSON) here (default: OUT/<challenge>_report.json)")
+    parser.add_argument("--record", help="write a video of the run (MP4) here")
+    parser.add_argument("--out", default="out", help="output folder for the end-state PNG, snapshots and report (default: out)")
+    parser.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
+    parser.add_argument("--quiet", action="store_true", help="no progress line and no summary")
+    return parser
+
+
+def parse_cabinets(values: Sequence[str], world: World) -> list[int]:
+    count = len(world.map.cabinets)
+    cabinets = []
+    for value in values:
+        try:
+            cabinet = int(value)
+        except ValueError:
+            raise BadInput(f"cabinet {value!r}: not a cabinet id (an integer 0..{count - 1})") from None
+        if not 0 <= cabinet < count:
+            raise BadInput(f"cabinet {cabinet}: not in the map {world.path} (it has cabinets 0..{count - 1})")
+        cabinets.append(cabinet)
+    return cabinets
+
+
+class Progress:
+    """One line, rewritten in place, while the run goes on (only on a terminal)."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled and sys.stderr.isatty()
+        self._last = 0.0
+
+    def update(self, world: WorldModel) -> None:
+        now = time.perf_counter()
+        if not self.enabled or now - self._last < 0.2:
+            return
+        self._last = now
+        c = world.command
+        sys.stderr.write(f"\r t={world.time:7.2f} s  phase={world.phase:<14} "
+                         f"v=({c.vx:+.2f}, {c.vy:+.2f}) m/s  w={c.va:+.2f} rad/s ")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+def run(challenge: str, args: argparse.Namespace, make_task_blocks: Callable[[Config, World, WorldModel], list]) -> int:
+    """Check every input, then run one simulated trial. Returns the exit status."""
+    from sim.simulator import Simulator  # the entry point chooses the IO
+    from emc import visualization
+
+    try:
+        config = load_config(args.config)
+        world = load_world(args.world, challenge)
+        requested = parse_cabinets(args.cabinets, world) if challenge == "hospital" else []
+        out_dir = Path(args.out)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        for name, path in (("--report", args.report), ("--record", args.record)):
+            if path and not Path(path).resolve().parent.is_dir():
+                raise BadInput(f"{name} {path}: folder {Path(path).resolve().parent} does not exist")
+    except (ConfigError, WorldFileError, BadInput) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    sim = Simulator(world, args.seed, config, requested=tuple(requested),
+                    realtime=args.realtime or config.sim.realtime, verbose=not args.quiet)
+    model = WorldModel(cabinets_to_visit=list(requested))
+    if challenge == "hospital":
+        model.global_map = parse_map(world.robot_view, source=str(world.path), challenge=challenge)
+    blocks = [Perceptor(config.perceptor), *make_task_blocks(config, world, model)]
+
+    bounds = visualization_bounds(world)
+    anchor = world.scenario.start  # draw the robot's own frame where it truly started
+    recorder = None
+    if args.record:
+        first = visualization.render(model, sim.truth(), bounds, config.viz, anchor)
+        recorder = visualization.Recorder(args.record, (first.shape[1], first.shape[0]), config.viz.record_fps)
+    progress = Progress(not args.quiet)
+    frame_period = 1.0 / config.viz.record_fps
+    next_frame = [0.0]
+
+    def on_tick(world_model: WorldModel) -> None:
+        sim.observe_estimate(world_model.map_pose)
+        progress.update(world_model)
+        if recorder is not None and world_model.time >= next_frame[0] - 1e-9:
+            recorder.write(visualization.render(world_model, sim.truth(), bounds, config.viz, anchor))
+            next_frame[0] += frame_period
+
+    from emc import loop
+    started = time.perf_counter()
+    result = loop.run(sim, model, blocks, config.loop.rate_hz, on_tick)
+    wall = time.perf_counter() - started
+    progress.close()
+    if result.error is not None or not sim.ended:
+        sim.abort()  # the software stopped (gave up or failed) before the simulator judged the run
+    if recorder is not None:
+        recorder.close()
+
+    report = {"challenge": challenge, "world": str(args.world), "seed": args.seed,
+              **sim.result(), "wall_time_s": round(wall, 3), "ticks": result.ticks}
+    report = _ordered(report)
+    end_png = out_dir / f"{challenge}_end.png"
+    visualization.save_png(end_png, visualization.render(model, sim.truth(), bounds, config.viz, anchor))
+    report_path = Path(args.report) if args.report else out_dir / f"{challenge}_report.json"
+    report_path.write_text(json.dumps(report, indent=2) + "\n")
+
+    if result.error is not None:
+        print("error: the robot's software failed; the motors were stopped first.", file=sys.stderr)
+        traceback.print_exception(result.error, file=sys.stderr)
+    if not args.quiet:
+        print_summary(report, model, end_png, report_path)
+    return EXIT_WON if report["success"] else EXIT_LOST
+
+
+def visualization_bounds(world: World) -> tuple[float, float, float, float]:
+    xmin, ymin, xmax, ymax = world.map.bounds()
+    sc = world.scenario
+    xs = [xmin, xmax, sc.start.x]
+    ys = [ymin, ymax, sc.start.y]
+    if sc.finish_line is not None:
+        xs += list(sc.finish_line[:, 0])
+        ys += list(sc.finish_line[:, 1])
+    return min(xs) - 0.5, min(ys) - 0.5, max(xs) + 0.5, max(ys) + 0.5
+
+
+def _ordered(report: dict) -> dict:
+    keys = ["challenge", "world", "seed", "success", "reason", "sim_time_s", "wall_time_s", "ticks",
+            "collisions", "distance_m", "max_standstill_s", "requested", "visited", "localization", "spoken"]
+    return {k: report[k] for k in keys if k in report}
+
+
+def print_summary(report: dict, model: WorldModel, end_png: Path, report_path: Path) -> None:
+    verdict = "WON" if report["success"] else "LOST"
+    rtf = report["sim_time_s"] / report["wall_time_s"] if report["wall_time_s"] > 0 else math.inf
+    print(f"{report['challenge']}: {verdict} ({report['reason']}) after {report['sim_time_s']:.1f} s simulated, "
+          f"{report['wall_time_s']:.1f} s wall ({rtf:.0f}x real time), {report['ticks']} ticks")
+    print(f"  driven {report['distance_m']:.2f} m, collisions {report['collisions']}, "
+          f"longest standstill {report['max_standstill_s']:.1f} s, last phase {model.phase!r}")
+    if "requested" in report:
+        print(f"  cabinets requested {report['requested']}, visited {report['visited']}")
+        loc = report["localization"]
+        if loc["ticks"]:
+            print(f"  localisation error: mean {loc['mean_pos_err_m'] * 100:.1f} cm / "
+                  f"{math.degrees(loc['mean_heading_err_rad']):.2f} deg, max {loc['max_pos_err_m'] * 100:.1f} cm / "
+                  f"{math.degrees(loc['max_heading_err_rad']):.2f} deg")
+    if model.message:
+        print(f"  robot: {model.message}")
+    print(f"  report {report_path}, end state {end_png}")

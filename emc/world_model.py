@@ -1,0 +1,103 @@
+"""The world model: the one dataclass every block reads and writes (the seed's Table 3).
+
+Blocks never talk to each other; they meet here. The task manager writes the block
+modes, each block writes its status and outputs, and the loop moves sensor data in
+and the command and speech out.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from emc.geometry import Pose
+from emc.io import LaserData, OdometryData
+
+if TYPE_CHECKING:
+    from emc.world_file import GlobalMap
+
+
+class Mode(Enum):
+    """Block modes, with the names of the original design."""
+    MODE_EXECUTE = "execute"
+    MODE_INIT = "init"
+    MODE_IDLE = "idle"
+    MODE_DISABLE = "disable"
+    PP_MODE_ROTATE = "rotate"
+    PP_MODE_PLAN = "plan"
+    PP_MODE_NEXTNODE = "next node"
+    PP_MODE_FOLLOW = "follow"
+    PP_MODE_BREAKLINKS = "break links"
+    PP_MODE_RESETLINKS = "reset links"
+    PC_MODE_FIT = "fit"
+
+
+class Status(Enum):
+    """Block statuses, with the names of the original design."""
+    STATE_BUSY = "busy"
+    STATE_DONE = "done"
+    STATE_ERROR = "error"
+
+
+@dataclass(frozen=True)
+class Twist:
+    """A base reference in the robot frame: m/s, m/s, rad/s."""
+    vx: float = 0.0
+    vy: float = 0.0
+    va: float = 0.0
+
+
+ZERO_TWIST = Twist()
+
+
+@dataclass
+class WorldModel:
+    # --- sensors (written by the loop) ---------------------------------------------
+    time: float = 0.0                        # the IO clock at the start of this tick
+    tick: int = 0
+    laser: LaserData | None = None           # the latest scan
+    laser_is_new: bool = False               # it arrived this tick
+    odometry: OdometryData | None = None     # the latest odometry reading
+    odometry_is_new: bool = False
+
+    # --- perceptor ---------------------------------------------------------------------
+    current_scan: list[Any] = field(default_factory=list)  # walls fitted to this scan (robot frame)
+    local_map: Any = None                     # walls and corners merged over time (zero frame)
+    global_map: GlobalMap | None = None       # the map handed to the robot (map frame)
+    proximity: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))  # laser points near the robot (robot frame)
+    zero_pose: Pose | None = None             # the first odometry reading: origin of the zero frame
+    pose: Pose = field(default_factory=Pose)  # current pose in the zero frame (odometry)
+    map_pose: Pose | None = None              # current pose on the global map; None until the first fit
+    fit_score: float | None = None
+
+    # --- path planner ------------------------------------------------------------------
+    path: list[Pose] = field(default_factory=list)  # the optimal path ("next set of positions")
+    next_node: Pose | None = None             # the drive controller's current target
+    destination: Pose | None = None           # where the path ends (the next cabinet's node)
+
+    # --- task manager ------------------------------------------------------------------
+    cabinets_to_visit: list[int] = field(default_factory=list)
+    current_cabinet: int | None = None
+    phase: str = "init"
+    finished: bool = False                    # the task is done (won, as far as the robot knows)
+    gave_up: bool = False                     # the task manager is out of options
+    message: str = ""                         # why it finished or gave up, for the operator
+
+    # --- block modes (task manager) and statuses (blocks) -----------------------------
+    perceptor_mode: Mode = Mode.MODE_INIT
+    planner_mode: Mode = Mode.MODE_IDLE
+    drive_mode: Mode = Mode.MODE_IDLE
+    perceptor_status: Status = Status.STATE_BUSY
+    planner_status: Status = Status.STATE_BUSY
+    drive_status: Status = Status.STATE_BUSY
+
+    # --- outputs (read by the loop) ------------------------------------------------------
+    command: Twist = ZERO_TWIST
+    speech: list[str] = field(default_factory=list)  # queued; the loop speaks and empties it
+
+    @property
+    def done(self) -> bool:
+        """The loop stops once the task manager has finished or given up."""
+        return self.finished or self.gave_up

@@ -1,0 +1,60 @@
+"""Wheel odometry of a three-omni-wheel base with wheel-radius mismatch.
+
+As in the course's simulator from 2020: each wheel's radius is off by a factor
+1 + U(-drift, drift), so the twist the encoders report differs slightly from the true
+one, and the integrated pose drifts away from the truth in a way that depends on how
+the robot drives. The reading includes a power-on offset: PICO reports the distance
+since it was switched on, never zero at the start of a run.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+WHEEL_ANGLES = np.array([0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0])
+WHEEL_BASE_RADIUS = 0.2  # m from the centre to each wheel; only the ratio matters
+
+
+def wheel_matrix(angles: np.ndarray = WHEEL_ANGLES, radius: float = WHEEL_BASE_RADIUS) -> np.ndarray:
+    """J: body twist (vx, vy, va) to the ground speed of each wheel's rolling direction."""
+    return np.column_stack((-np.sin(angles), np.cos(angles), np.full(len(angles), radius)))
+
+
+def measured_twist_matrix(scale: np.ndarray) -> np.ndarray:
+    """M such that M @ true_twist is the twist the encoders report, given each wheel's
+    true-radius / assumed-radius factor. With all factors 1 it is exactly the identity."""
+    if np.all(scale == 1.0):
+        return np.eye(3)
+    jac = wheel_matrix()
+    return np.linalg.solve(jac, np.diag(scale) @ jac)
+
+
+class Odometry:
+    """Integrates the reported twist the same way the physics integrates the true one."""
+
+    def __init__(self, wheel_scale: np.ndarray, offset: tuple[float, float, float]):
+        self.matrix = measured_twist_matrix(np.asarray(wheel_scale, dtype=float))
+        self.offset = offset
+        self.x = self.y = self.a = 0.0  # pose relative to the power-on offset
+
+    def integrate(self, vx: float, vy: float, va: float, dt: float) -> None:
+        """One step of the true robot-frame twist (vx, vy, va) over dt."""
+        mvx, mvy, mva = self.matrix @ np.array((vx, vy, va))
+        c, s = math.cos(self.a), math.sin(self.a)
+        self.x += (c * mvx - s * mvy) * dt
+        self.y += (s * mvx + c * mvy) * dt
+        self.a += mva * dt
+
+    def jump(self, dx: float, dy: float, da: float) -> None:
+        """An injected fault: the reading jumps while the robot stays where it is."""
+        self.x += dx
+        self.y += dy
+        self.a += da
+
+    def reading(self) -> tuple[float, float, float]:
+        """offset ⊕ integrated pose, heading wrapped to [-pi, pi)."""
+        ox, oy, oa = self.offset
+        c, s = math.cos(oa), math.sin(oa)
+        a = (oa + self.a + math.pi) % (2 * math.pi) - math.pi
+        return ox + c * self.x - s * self.y, oy + s * self.x + c * self.y, a

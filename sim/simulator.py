@@ -1,0 +1,359 @@
+"""The PICO simulator: a world file in pymunk, behind the course's IO interface.
+
+pymunk holds the geometry and moves the bodies: walls, cabinets, shut doors and boxes
+are static shapes, the robot and the people kinematic bodies whose velocities we set
+(the robot's from the base reference, within its speed and acceleration limits). Every
+sub-step, pymunk's shape query tells whether the footprint touches anything: the first
+contact ends the run, as a bump ended a trial in the course. The laser is cast against
+the same geometry by `sim.laser`; odometry integrates the twist as the wheels report it.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time as walltime
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+
+from emc.config import Config
+from emc.geometry import Pose
+from emc.io import LaserData, OdometryData
+from emc.world_file import World
+from sim import judge
+from sim.laser import cast
+from sim.odometry import Odometry
+from sim.people import Walker
+
+EPS_T = 1e-9  # s: time comparisons on sums of float sub-steps
+
+
+@dataclass(frozen=True)
+class GroundTruth:
+    """What only the simulator knows, for drawing and for tests."""
+    time: float
+    pose: Pose
+    footprint: np.ndarray      # (4, 2) world
+    segments: np.ndarray       # (S, 2, 2) everything the laser sees, shut doors included
+    people: np.ndarray         # (P, 3) x, y, radius
+    scan_points: np.ndarray    # (K, 2) world points of the last scan's valid beams
+    finish_line: np.ndarray | None
+
+
+def _polygon_edges(vertices: np.ndarray) -> np.ndarray:
+    return np.stack((vertices, np.roll(vertices, -1, axis=0)), axis=1)
+
+
+class SimClock:
+    """The simulator's time: `sleep_until` runs the simulation up to that moment."""
+
+    def __init__(self, sim: "Simulator", realtime: bool):
+        self.sim = sim
+        self.realtime = realtime
+        self._wall_origin: float | None = None
+
+    def now(self) -> float:
+        return self.sim.time
+
+    def sleep_until(self, t: float) -> None:
+        self.sim.run_until(t)
+        if self.realtime:
+            if self._wall_origin is None:
+                self._wall_origin = walltime.perf_counter() - self.sim.time
+            delay = self._wall_origin + self.sim.time - walltime.perf_counter()
+            if delay > 0:
+                walltime.sleep(delay)
+
+
+class Simulator:
+    """Implements `emc.io.IO` over a pymunk world, and judges the run from ground truth."""
+
+    def __init__(self, world: World, seed: int, config: Config, requested: tuple[int, ...] = (),
+                 realtime: bool | None = None, verbose: bool = False):
+        self.world = world
+        self.scenario = sc = world.scenario
+        self.config = config
+        self.requested = tuple(requested)
+        self.verbose = verbose
+        drift_rng, offset_rng, self.noise_rng, self.fault_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4))
+
+        self.space = pymunk.Space()
+        gmap = world.map
+        fixed = [gmap.wall_segments()] + [_polygon_edges(gmap.cabinet_polygon(i)) for i in range(len(gmap.cabinets))]
+        for segs in fixed:
+            for a, b in segs:
+                self.space.add(pymunk.Segment(self.space.static_body, tuple(a), tuple(b), 0.0))
+        for polygon in sc.objects:
+            self.space.add(pymunk.Poly(self.space.static_body, [tuple(p) for p in polygon]))
+            fixed.append(_polygon_edges(polygon))
+        self._fixed_segments = np.concatenate([s.reshape(-1, 2, 2) for s in fixed]) if fixed else np.zeros((0, 2, 2))
+        self._door_shapes: dict[int, pymunk.Segment] = {}
+        self._block_shapes: dict[int, pymunk.Poly] = {}
+        self._segments_dirty = True
+        self._segments = self._fixed_segments
+
+        # the robot
+        self.robot_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self.robot_body.position = (sc.start.x, sc.start.y)
+        self.robot_body.angle = sc.start.a
+        self.footprint = np.asarray(sc.footprint, dtype=float)
+        self.robot_shape = pymunk.Poly(self.robot_body, [tuple(p) for p in self.footprint])
+        self.space.add(self.robot_body, self.robot_shape)
+
+        # people
+        self.walkers = [Walker(p.path) for p in sc.people]
+        self.people_bodies = []
+        for person, walker in zip(sc.people, self.walkers):
+            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            body.position = tuple(walker.state()[0])
+            self.space.add(body, pymunk.Circle(body, person.radius))
+            self.people_bodies.append(body)
+
+        for door in sc.closed_doors:
+            self._shut_door(door)
+
+        # odometry: per-wheel radius factors and the power-on offset, both from the seed
+        drift = sc.odometry.drift
+        scale = 1.0 + drift_rng.uniform(-drift, drift, 3) if drift > 0 else np.ones(3)
+        if sc.odometry.offset is not None:
+            offset = sc.odometry.offset.as_tuple()
+        else:
+            span = config.sim.odometry_offset_range
+            offset = (float(offset_rng.uniform(-span, span)), float(offset_rng.uniform(-span, span)),
+                      float(offset_rng.uniform(-math.pi, math.pi)))
+        self.odometry = Odometry(scale, offset)
+
+        laser = sc.laser
+        self.laser_increment = (laser.angle_max - laser.angle_min) / (laser.beams - 1)
+
+        # state
+        self.time = 0.0
+        self.command = (0.0, 0.0, 0.0)
+        self.velocity = np.zeros(3)  # true robot-frame twist
+        self.ended = False
+        self.success = False
+        self.reason: str | None = None
+        self.collisions = 0
+        self.distance = 0.0
+        self.standstill = judge.Standstill(config.sim.standstill_speed, config.sim.standstill_turn)
+        self.localization = judge.LocalizationError()
+        self.visited: list[int] = []
+        self.spoken: list[dict] = []
+        self._pending_doors = sorted(sc.faults.close_door, key=lambda f: f.t)
+        self._pending_blocks = list(enumerate(sc.faults.block))
+        self._odometry_jumps = sorted(sc.faults.odometry_jump, key=lambda f: f.t)
+        self._laser: LaserData | None = None
+        self._odom: OdometryData | None = None
+        self._last_scan_world = np.zeros((0, 2))
+        self._next_laser = 0.0
+        self._next_odom = 0.0
+        self._publish_sensors()
+        self.clock = SimClock(self, config.sim.realtime if realtime is None else realtime)
+
+    # ----------------------------------------------------------------- IO protocol
+    def read_laser_data(self) -> LaserData | None:
+        scan, self._laser = self._laser, None
+        return scan
+
+    def read_odometry_data(self) -> OdometryData | None:
+        reading, self._odom = self._odom, None
+        return reading
+
+    def send_base_reference(self, vx: float, vy: float, va: float) -> None:
+        values = [float(v) if math.isfinite(v) else 0.0 for v in (vx, vy, va)]  # a NaN command is no command
+        caps = (self.config.robot.max_vx, self.config.robot.max_vy, self.config.robot.max_va)
+        self.command = tuple(max(-c, min(c, v)) for v, c in zip(values, caps))
+
+    def speak(self, text: str) -> None:
+        self.spoken.append({"t": round(self.time, 3), "text": text})
+        if self.verbose:
+            print(f"\n[{self.time:7.2f} s] PICO says: {text}", file=sys.stderr)
+        if self.ended:
+            return
+        x, y = self.robot_body.position
+        a = self.robot_body.angle
+        gmap = self.world.map
+        for i in range(len(gmap.cabinets)):
+            if judge.is_visit(x, y, a, gmap.cabinet_visit_square(i), gmap.cabinet_front(i)):
+                self.visited.append(i)
+        if self.world.challenge == "hospital" and judge.visits_satisfy(self.requested, self.visited):
+            self._end("finished", success=True)
+
+    def ok(self) -> bool:
+        return not self.ended
+
+    # ----------------------------------------------------------------- observers
+    def observe_estimate(self, estimate: Pose | None) -> None:
+        """The robot's map-frame pose estimate this tick (None before its first fit)."""
+        if estimate is not None and not self.ended:
+            self.localization.add(estimate.as_tuple(), self.true_pose().as_tuple())
+
+    def true_pose(self) -> Pose:
+        x, y = self.robot_body.position
+        return Pose(x, y, (self.robot_body.angle + math.pi) % (2 * math.pi) - math.pi)
+
+    def footprint_world(self) -> np.ndarray:
+        return self.true_pose().transform_points(self.footprint)
+
+    def truth(self) -> GroundTruth:
+        people = np.array([(b.position.x, b.position.y, p.radius) for b, p in zip(self.people_bodies, self.scenario.people)]).reshape(-1, 3)
+        return GroundTruth(self.time, self.true_pose(), self.footprint_world(), self._laser_segments().copy(),
+                           people, self._last_scan_world, self.scenario.finish_line)
+
+    def result(self) -> dict:
+        """The judged part of the run report."""
+        out = {"success": self.success, "reason": self.reason, "sim_time_s": round(self.time, 3),
+               "collisions": self.collisions, "distance_m": round(self.distance, 4),
+               "max_standstill_s": round(self.standstill.longest, 3)}
+        if self.world.challenge == "hospital":
+            out.update(requested=list(self.requested), visited=list(self.visited),
+                       localization=self.localization.summary())
+        out["spoken"] = list(self.spoken)
+        return out
+
+    # ----------------------------------------------------------------- stepping
+    def run_until(self, t: float) -> None:
+        dt_max = self.config.sim.physics_dt
+        while not self.ended and self.time < t - EPS_T:
+            self.step(min(dt_max, t - self.time))
+
+    def step(self, dt: float) -> None:
+        """One physics sub-step of dt seconds, then sensors and the judge."""
+        self._apply_faults()
+        self._move_people(dt)
+        self._drive_robot(dt)
+        before = self.robot_body.position
+        self.space.step(dt)
+        self.time += dt
+        self.odometry.integrate(*self.velocity, dt)
+        moved = (self.robot_body.position - before).length
+        self.distance += moved
+        self.standstill.update(moved / dt, self.velocity[2], dt)
+        self._judge()
+        if not self.ended:
+            self._publish_sensors()
+
+    def _drive_robot(self, dt: float) -> None:
+        limits = np.array((self.config.sim.max_acc_xy, self.config.sim.max_acc_xy, self.config.sim.max_acc_a)) * dt
+        self.velocity = self.velocity + np.clip(np.array(self.command) - self.velocity, -limits, limits)
+        c, s = math.cos(self.robot_body.angle), math.sin(self.robot_body.angle)
+        vx, vy, va = self.velocity
+        self.robot_body.velocity = (c * vx - s * vy, s * vx + c * vy)
+        self.robot_body.angular_velocity = va
+
+    def _move_people(self, dt: float) -> None:
+        pause = self.config.sim.person_pause_distance
+        robot_xy = np.array(self.robot_body.position)
+        for person, walker, body in zip(self.scenario.people, self.walkers, self.people_bodies):
+            position, direction = walker.state()
+            gap = self.robot_shape.point_query(tuple(position)).distance - person.radius
+            ahead = float(np.dot(robot_xy - position, direction)) > 0.0
+            if not (gap < pause and ahead):
+                walker.advance(person.speed * dt)
+            target, _ = walker.state()
+            body.velocity = tuple((target - np.array(body.position)) / dt)
+
+    def _judge(self) -> None:
+        if self.space.shape_query(self.robot_shape):
+            self.collisions += 1
+            self._end("collision", success=False)
+        elif self.scenario.finish_line is not None and judge.past_finish_line(
+                self.footprint_world(), self.scenario.finish_line, np.array((self.scenario.start.x, self.scenario.start.y))):
+            self._end("finished", success=True)
+        elif self.time >= self.scenario.time_limit - EPS_T:
+            self._end("timeout", success=False)
+
+    def _end(self, reason: str, success: bool) -> None:
+        self.ended, self.reason, self.success = True, reason, success
+        self.velocity = np.zeros(3)
+        self.robot_body.velocity = (0.0, 0.0)
+        self.robot_body.angular_velocity = 0.0
+
+    def abort(self) -> None:
+        """The robot's software gave up or failed before the simulator ended the run."""
+        if not self.ended:
+            self._end("aborted", success=False)
+
+    # ----------------------------------------------------------------- faults
+    def _add_clear_of_robot(self, shape: pymunk.Shape) -> bool:
+        """Add a static shape unless it would touch the robot (doors and blocks never
+        appear onto the robot: they wait until the way is clear)."""
+        self.space.add(shape)
+        if any(hit.shape is shape for hit in self.space.shape_query(self.robot_shape)):
+            self.space.remove(shape)
+            return False
+        return True
+
+    def _shut_door(self, door: int) -> bool:
+        if door in self._door_shapes:
+            return True
+        a, b = self.world.map.door_segments()[door]
+        shape = pymunk.Segment(self.space.static_body, tuple(a), tuple(b), 0.0)
+        if not self._add_clear_of_robot(shape):
+            return False
+        self._door_shapes[door] = shape
+        self._segments_dirty = True
+        return True
+
+    def _apply_faults(self) -> None:
+        while self._pending_doors and self._pending_doors[0].t <= self.time + EPS_T:
+            if not self._shut_door(self._pending_doors[0].door):
+                break
+            self._pending_doors.pop(0)
+        for entry in list(self._pending_blocks):
+            index, block = entry
+            if index not in self._block_shapes and block.t0 <= self.time + EPS_T < block.t1:
+                shape = pymunk.Poly(self.space.static_body, [tuple(p) for p in block.polygon])
+                if self._add_clear_of_robot(shape):
+                    self._block_shapes[index] = shape
+                    self._segments_dirty = True
+            elif index in self._block_shapes and self.time + EPS_T >= block.t1:
+                self.space.remove(self._block_shapes.pop(index))
+                self._pending_blocks.remove(entry)
+                self._segments_dirty = True
+            elif self.time + EPS_T >= block.t1:
+                self._pending_blocks.remove(entry)
+        while self._odometry_jumps and self._odometry_jumps[0].t <= self.time + EPS_T:
+            jump = self._odometry_jumps.pop(0)
+            self.odometry.jump(jump.dx, jump.dy, jump.da)
+
+    # ----------------------------------------------------------------- sensors
+    def _laser_segments(self) -> np.ndarray:
+        if self._segments_dirty:
+            extra = [self.world.map.door_segments()[d][None] for d in sorted(self._door_shapes)]
+            extra += [_polygon_edges(self.scenario.faults.block[i].polygon) for i in sorted(self._block_shapes)]
+            self._segments = np.concatenate([self._fixed_segments, *extra]) if extra else self._fixed_segments
+            self._segments_dirty = False
+        return self._segments
+
+    def _publish_sensors(self) -> None:
+        if self.time >= self._next_odom - EPS_T:
+            self._odom = OdometryData(*self.odometry.reading(), timestamp=self.time)
+            self._next_odom += 1.0 / self.config.sim.odometry_rate_hz
+        if self.time >= self._next_laser - EPS_T:
+            self._next_laser += 1.0 / self.config.sim.laser_rate_hz
+            if not any(t0 <= self.time < t1 for t0, t1 in self.scenario.faults.laser_dropout):
+                self._laser = self._scan()
+
+    def _scan(self) -> LaserData:
+        spec = self.scenario.laser
+        pose = self.true_pose()
+        people = np.array([(b.position.x, b.position.y, p.radius) for b, p in zip(self.people_bodies, self.scenario.people)]).reshape(-1, 3)
+        true = cast((pose.x, pose.y), pose.a, spec.angle_min, self.laser_increment, spec.beams,
+                    self._laser_segments(), people)
+        ranges = true + self.noise_rng.uniform(-spec.noise, spec.noise, spec.beams)
+        ranges[true > spec.range_max] = np.inf          # REP-117: no return
+        ranges[ranges < spec.range_min] = -np.inf        # REP-117: closer than the laser can see
+        valid = np.isfinite(ranges)
+        angles = pose.a + spec.angle_min + self.laser_increment * np.arange(spec.beams)
+        self._last_scan_world = np.column_stack((pose.x + ranges[valid] * np.cos(angles[valid]),
+                                                 pose.y + ranges[valid] * np.sin(angles[valid])))
+        fraction = self.scenario.faults.laser_invalid
+        if fraction > 0:
+            count = int(round(fraction * spec.beams))
+            broken = self.fault_rng.choice(spec.beams, size=count, replace=False)
+            ranges[broken] = self.fault_rng.choice(np.array([np.nan, np.inf, -np.inf, 0.0]), size=count)
+        return LaserData(spec.range_min, spec.range_max, spec.angle_min, spec.angle_max,
+                         self.laser_increment, self.time, ranges.astype(np.float32))

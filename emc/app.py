@@ -13,10 +13,10 @@ import sys
 import time
 import traceback
 from pathlib import Path
-from typing import Callable, Sequence
+from dataclasses import dataclass
+from typing import Sequence
 
 from emc.config import Config, ConfigError, load_config
-from emc.perceptor.perceptor import Perceptor
 from emc.world_file import World, WorldFileError, load_world, parse_map
 from emc.world_model import WorldModel
 
@@ -87,41 +87,35 @@ class Progress:
             sys.stderr.write("\n")
 
 
-def run(challenge: str, args: argparse.Namespace, make_task_blocks: Callable[[Config, World, WorldModel], list]) -> int:
-    """Check every input, then run one simulated trial. Returns the exit status."""
+@dataclass
+class Trial:
+    report: dict
+    model: WorldModel
+    error: BaseException | None
+    end_png: Path | None
+
+
+def run_trial(challenge: str, world: World, seed: int, config: Config, requested: Sequence[int] = (),
+              record: str | Path | None = None, out_dir: str | Path | None = None, realtime: bool = False,
+              verbose: bool = False) -> Trial:
+    """One simulated trial of an already checked world: the simulator as IO, the stack's
+    blocks, the loop. Writes the end-state PNG into out_dir when one is given."""
+    from emc import loop, stack, visualization
     from sim.simulator import Simulator  # the entry point chooses the IO
-    from emc import visualization
 
-    try:
-        config = load_config(args.config)
-        world = load_world(args.world, challenge)
-        requested = parse_cabinets(args.cabinets, world) if challenge == "hospital" else []
-        out_dir = Path(args.out)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        for name, path in (("--report", args.report), ("--record", args.record)):
-            if path and not Path(path).resolve().parent.is_dir():
-                raise BadInput(f"{name} {path}: folder {Path(path).resolve().parent} does not exist")
-    except (ConfigError, WorldFileError, BadInput) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-
-    sim = Simulator(world, args.seed, config, requested=tuple(requested),
-                    realtime=args.realtime or config.sim.realtime, verbose=not args.quiet)
+    sim = Simulator(world, seed, config, requested=tuple(requested), realtime=realtime, verbose=verbose)
     model = WorldModel(cabinets_to_visit=list(requested))
     if challenge == "hospital":
         model.global_map = parse_map(world.robot_view, source=str(world.path), challenge=challenge)
-    blocks = [Perceptor(config.perceptor), *make_task_blocks(config, world, model)]
+    blocks = stack.build_blocks(challenge, config)
 
     bounds = visualization_bounds(world)
     anchor = world.scenario.start  # draw the robot's own frame where it truly started
     recorder = None
-    if args.record:
-        first = visualization.render(model, sim.truth(), bounds, config.viz, anchor)
-        recorder = visualization.Recorder(args.record, (first.shape[1], first.shape[0]), config.viz.record_fps)
-    progress = Progress(not args.quiet)
+    if record:
+        size = visualization.frame_size(bounds, config.viz)
+        recorder = visualization.Recorder(record, size, config.viz.record_fps)
+    progress = Progress(verbose)
     frame_period = 1.0 / config.viz.record_fps
     next_frame = [0.0]
 
@@ -132,7 +126,6 @@ def run(challenge: str, args: argparse.Namespace, make_task_blocks: Callable[[Co
             recorder.write(visualization.render(world_model, sim.truth(), bounds, config.viz, anchor))
             next_frame[0] += frame_period
 
-    from emc import loop
     started = time.perf_counter()
     result = loop.run(sim, model, blocks, config.loop.rate_hz, on_tick)
     wall = time.perf_counter() - started
@@ -141,20 +134,40 @@ def run(challenge: str, args: argparse.Namespace, make_task_blocks: Callable[[Co
         sim.abort()  # the software stopped (gave up or failed) before the simulator judged the run
     if recorder is not None:
         recorder.close()
+    report = _ordered({"challenge": challenge, "world": str(world.path), "seed": seed,
+                       **sim.result(), "wall_time_s": round(wall, 3), "ticks": result.ticks})
+    end_png = None
+    if out_dir is not None:
+        end_png = Path(out_dir) / f"{challenge}_end.png"
+        visualization.save_png(end_png, visualization.render(model, sim.truth(), bounds, config.viz, anchor))
+    return Trial(report, model, result.error, end_png)
 
-    report = {"challenge": challenge, "world": str(args.world), "seed": args.seed,
-              **sim.result(), "wall_time_s": round(wall, 3), "ticks": result.ticks}
-    report = _ordered(report)
-    end_png = out_dir / f"{challenge}_end.png"
-    visualization.save_png(end_png, visualization.render(model, sim.truth(), bounds, config.viz, anchor))
+
+def run(challenge: str, args: argparse.Namespace) -> int:
+    """Check every input, then run one simulated trial. Returns the exit status."""
+    try:
+        config = load_config(args.config)
+        world = load_world(args.world, challenge)
+        requested = parse_cabinets(args.cabinets, world) if challenge == "hospital" else []
+        out_dir = Path(args.out)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        for name, path in (("--report", args.report), ("--record", args.record)):
+            if path and not Path(path).resolve().parent.is_dir():
+                raise BadInput(f"{name} {path}: folder {Path(path).resolve().parent} does not exist")
+    except (ConfigError, WorldFileError, BadInput, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    trial = run_trial(challenge, world, args.seed, config, requested, record=args.record, out_dir=out_dir,
+                      realtime=args.realtime or config.sim.realtime, verbose=not args.quiet)
+    report = dict(trial.report, world=str(args.world))
     report_path = Path(args.report) if args.report else out_dir / f"{challenge}_report.json"
     report_path.write_text(json.dumps(report, indent=2) + "\n")
-
-    if result.error is not None:
+    if trial.error is not None:
         print("error: the robot's software failed; the motors were stopped first.", file=sys.stderr)
-        traceback.print_exception(result.error, file=sys.stderr)
+        traceback.print_exception(trial.error, file=sys.stderr)
     if not args.quiet:
-        print_summary(report, model, end_png, report_path)
+        print_summary(report, trial.model, trial.end_png, report_path)
     return EXIT_WON if report["success"] else EXIT_LOST
 
 

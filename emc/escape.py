@@ -9,14 +9,9 @@ import sys
 from emc import app
 
 
-def task_blocks(config, world, model) -> list:
-    """The blocks after the perceptor: none yet, so the robot stands still."""
-    return []
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = app.build_parser("escape", "Escape room challenge: leave the room and cross the finish line.")
-    return app.run("escape", parser.parse_args(argv), task_blocks)
+    return app.run("escape", parser.parse_args(argv))
 
 
 if __name__ == "__main__":

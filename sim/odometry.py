@@ -47,9 +47,11 @@ class Odometry:
         self.a += mva * dt
 
     def jump(self, dx: float, dy: float, da: float) -> None:
-        """An injected fault: the reading jumps while the robot stays where it is."""
-        self.x += dx
-        self.y += dy
+        """An injected fault: the reading (x, y, a) jumps by (dx, dy, da) while the robot
+        stays where it is. The integrated pose lives in the offset's frame: rotate into it."""
+        c, s = math.cos(self.offset[2]), math.sin(self.offset[2])
+        self.x += c * dx + s * dy
+        self.y += -s * dx + c * dy
         self.a += da
 
     def reading(self) -> tuple[float, float, float]:

@@ -1,0 +1,125 @@
+"""The entry points: bad input refused with exit 2 before anything runs, reports, determinism."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from emc import escape, hospital
+
+ROOT = Path(__file__).resolve().parent.parent
+HOSPITAL = ROOT / "maps" / "hospital_2019.json"
+ESCAPE = ROOT / "maps" / "escape_2019.json"
+
+
+def short_world(tmp_path: Path, source: Path, seconds: float = 1.0, **scenario) -> Path:
+    data = json.loads(source.read_text())
+    data["scenario"] = {**data.get("scenario", {}), "time_limit": seconds, **scenario}
+    path = tmp_path / source.name
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_unknown_cabinet_is_refused(tmp_path, capsys):
+    code = hospital.main(["0", "7", "--out", str(tmp_path / "out"), "--quiet"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "cabinet 7" in err and "0..3" in err
+    assert not (tmp_path / "out" / "hospital_report.json").exists()
+
+
+def test_non_integer_cabinet_is_refused(tmp_path, capsys):
+    assert hospital.main(["zero", "--out", str(tmp_path), "--quiet"]) == 2
+    assert "'zero'" in capsys.readouterr().err
+
+
+def test_broken_world_file_is_refused_naming_key_and_index(tmp_path, capsys):
+    data = json.loads(HOSPITAL.read_text())
+    data["walls"][3] = [0, 999]
+    broken = tmp_path / "broken.json"
+    broken.write_text(json.dumps(data))
+    assert hospital.main(["0", "--world", str(broken), "--out", str(tmp_path), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "walls[3]" in err and "999" in err
+    assert not (tmp_path / "hospital_report.json").exists()
+
+
+def test_missing_world_file_is_refused(tmp_path, capsys):
+    assert escape.main(["--world", str(tmp_path / "nope.json"), "--out", str(tmp_path), "--quiet"]) == 2
+    assert "nope.json" in capsys.readouterr().err
+
+
+def test_bad_config_key_is_refused(tmp_path, capsys):
+    config = tmp_path / "bad.toml"
+    config.write_text("[loop]\nrate_hz = 10.0\nspeed = 3\n")
+    assert escape.main(["--config", str(config), "--out", str(tmp_path), "--quiet"]) == 2
+    assert "loop.speed" in capsys.readouterr().err
+
+
+def test_map_without_cabinets_is_refused_for_the_hospital(tmp_path, capsys):
+    assert hospital.main(["0", "--world", str(ESCAPE), "--out", str(tmp_path), "--quiet"]) == 2
+    assert "cabinets" in capsys.readouterr().err
+
+
+def test_idle_run_ends_lost_by_timeout_with_a_full_report(tmp_path):
+    world = short_world(tmp_path, HOSPITAL, seconds=1.5)
+    report_path = tmp_path / "r.json"
+    code = hospital.main(["0", "1", "3", "--world", str(world), "--report", str(report_path),
+                          "--out", str(tmp_path / "out"), "--quiet"])
+    assert code == 1
+    report = json.loads(report_path.read_text())
+    assert report["challenge"] == "hospital" and report["seed"] == 0
+    assert report["success"] is False and report["reason"] == "timeout"
+    assert report["sim_time_s"] == pytest.approx(1.5)
+    assert report["ticks"] == 30  # 20 Hz for 1.5 s
+    assert report["requested"] == [0, 1, 3] and report["visited"] == []
+    assert report["collisions"] == 0 and report["distance_m"] == 0.0
+    assert report["max_standstill_s"] == pytest.approx(1.5)
+    assert report["localization"]["mean_pos_err_m"] is None  # the robot never fitted
+    assert (tmp_path / "out" / "hospital_end.png").stat().st_size > 0
+
+
+def test_same_seed_gives_the_same_report_twice(tmp_path):
+    world = short_world(tmp_path, ESCAPE, seconds=1.0)
+    reports = []
+    for run in range(2):
+        path = tmp_path / f"r{run}.json"
+        escape.main(["--world", str(world), "--seed", "3", "--report", str(path), "--out", str(tmp_path), "--quiet"])
+        report = json.loads(path.read_text())
+        report.pop("wall_time_s")
+        reports.append(report)
+    assert reports[0] == reports[1]
+
+
+def test_record_writes_a_video(tmp_path):
+    import cv2
+    world = short_world(tmp_path, ESCAPE, seconds=0.5)
+    video = tmp_path / "run.mp4"
+    escape.main(["--world", str(world), "--record", str(video), "--out", str(tmp_path), "--quiet"])
+    capture = cv2.VideoCapture(str(video))
+    assert int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) == 10  # 0.5 s at 20 frames per second
+    capture.release()
+
+
+def test_record_into_a_missing_folder_is_refused(tmp_path, capsys):
+    assert escape.main(["--record", str(tmp_path / "no" / "run.mp4"), "--out", str(tmp_path), "--quiet"]) == 2
+    assert "--record" in capsys.readouterr().err
+
+
+def test_python_dash_m_entry_point_runs_and_exits_lost(tmp_path):
+    world = short_world(tmp_path, ESCAPE, seconds=0.5)
+    done = subprocess.run([sys.executable, "-m", "emc.escape", "--world", str(world), "--out", str(tmp_path)],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert done.returncode == 1
+    assert "escape: LOST (timeout)" in done.stdout
+    assert json.loads((tmp_path / "escape_report.json").read_text())["reason"] == "timeout"
+
+
+def test_help_names_every_option():
+    done = subprocess.run([sys.executable, "-m", "emc.hospital", "--help"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0
+    for option in ("--world", "--seed", "--config", "--report", "--record", "--out", "--realtime", "CABINET"):
+        assert option in done.stdout

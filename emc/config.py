@@ -36,6 +36,75 @@ class PerceptorConfig:
 
 
 @dataclass(frozen=True)
+class ScanConfig:
+    gap_distance: float
+    gap_ratio: float
+    max_error: float
+    mean_error: float
+    min_points: int
+    min_length: float
+
+
+@dataclass(frozen=True)
+class MergeConfig:
+    max_angle: float
+    max_offset: float
+    max_gap: float
+    max_weight: float
+    confirm_scans: int
+    prune_after: float
+    corner_radius: float
+    end_noise: float
+
+
+@dataclass(frozen=True)
+class FeaturesConfig:
+    corner_radius: float
+    straight_angle_deg: float
+    min_door_width: float
+    max_door_width: float
+    in_line_deg: float
+    door_match_distance: float
+    see_through_margin: float
+    see_through_min_beams: int
+    see_through_depth: float
+    see_through_share: float
+    corridor_angle_deg: float
+    corridor_min_depth: float
+    corridor_lateral_tolerance: float
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    max_speed: float
+    slow_radius: float
+    repulsion_influence: float
+    repulsion_gain: float
+    guard_margin: float
+    guard_deceleration: float
+    guard_latency: float
+    heading_gain: float
+    arrive_distance: float
+    arrive_heading: float
+    blocked_time: float
+    blocked_progress: float
+    target_clearance: float
+
+
+@dataclass(frozen=True)
+class EscapeConfig:
+    approach_distance: float
+    pass_radius: float
+    corridor_margin: float
+    past_end: float
+    scan_turn: float
+    max_scans: int
+    explore_step: float
+    reject_radius: float
+    max_standstill: float
+
+
+@dataclass(frozen=True)
 class SimConfig:
     physics_dt: float
     max_acc_xy: float
@@ -61,6 +130,11 @@ class Config:
     loop: LoopConfig
     robot: RobotConfig
     perceptor: PerceptorConfig
+    scan: ScanConfig
+    merge: MergeConfig
+    features: FeaturesConfig
+    drive: DriveConfig
+    escape: EscapeConfig
     sim: SimConfig
     viz: VizConfig
 
@@ -143,6 +217,17 @@ def _check_ranges(config: Config) -> None:
         "robot.max_vy": config.robot.max_vy,
         "robot.max_va": config.robot.max_va,
         "perceptor.proximity_radius": config.perceptor.proximity_radius,
+        "scan.gap_distance": config.scan.gap_distance,
+        "scan.max_error": config.scan.max_error,
+        "scan.mean_error": config.scan.mean_error,
+        "scan.min_points": config.scan.min_points,
+        "merge.max_angle": config.merge.max_angle,
+        "merge.max_offset": config.merge.max_offset,
+        "merge.max_weight": config.merge.max_weight,
+        "merge.confirm_scans": config.merge.confirm_scans,
+        "merge.prune_after": config.merge.prune_after,
+        "merge.corner_radius": config.merge.corner_radius,
+        "merge.end_noise": config.merge.end_noise,
         "sim.physics_dt": config.sim.physics_dt,
         "sim.max_acc_xy": config.sim.max_acc_xy,
         "sim.max_acc_a": config.sim.max_acc_a,

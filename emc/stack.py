@@ -3,10 +3,16 @@ perceptor → path planner → drive controller → task manager."""
 from __future__ import annotations
 
 from emc.config import Config
+from emc.drive.drive_controller import DriveController
 from emc.perceptor.perceptor import Perceptor
+from emc.planner.path_planner import PathPlanner
+from emc.tasks.escape import EscapeTaskManager
 
 
 def build_blocks(challenge: str, config: Config) -> list:
-    """The task blocks arrive with the escape and hospital issues; until then only the
-    perceptor runs (init position, locate, close proximity) and the robot stands still."""
-    return [Perceptor(config.perceptor)]
+    if challenge == "escape":
+        return [Perceptor(config), PathPlanner(config.escape), DriveController(config.drive, config.robot),
+                EscapeTaskManager(config.escape)]
+    # the hospital's planner and task manager arrive with their issue: until then the
+    # perceptor runs alone (init position, locate, close proximity) and the robot stands still
+    return [Perceptor(config)]

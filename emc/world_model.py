@@ -32,6 +32,10 @@ class Mode(Enum):
     PP_MODE_BREAKLINKS = "break links"
     PP_MODE_RESETLINKS = "reset links"
     PC_MODE_FIT = "fit"
+    # the escape room's modes of the path planner (the seed's "Drive_to_door", "Drive_to_exit")
+    PP_MODE_DRIVE_TO_DOOR = "drive to door"
+    PP_MODE_DRIVE_TO_EXIT = "drive to exit"
+    PP_MODE_EXPLORE = "explore"             # our fallback: move to another spot of the room
 
 
 class Status(Enum):
@@ -71,6 +75,7 @@ class WorldModel:
     pose: Pose = field(default_factory=Pose)  # current pose in the zero frame (odometry)
     map_pose: Pose | None = None              # current pose on the global map; None until the first fit
     fit_score: float | None = None
+    rejected_doors: list[np.ndarray] = field(default_factory=list)  # openings found to be no door (zero frame)
 
     # --- path planner ------------------------------------------------------------------
     path: list[Pose] = field(default_factory=list)  # the optimal path ("next set of positions")

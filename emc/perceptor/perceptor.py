@@ -1,19 +1,25 @@
 """The perceptor block: sensor data in, usable information for the world model out.
 
-Modes: MODE_INIT takes the first odometry reading as the zero pose; MODE_EXECUTE
-locates the robot in the zero frame and refreshes the close-proximity region.
-MODE_IDLE and MODE_DISABLE leave the world model untouched.
+Modes:
+- MODE_INIT: the first odometry reading becomes the zero pose (init position).
+- MODE_EXECUTE: locate (pose in the zero frame), close proximity, and every new scan:
+  scan (laser → walls), merge (into the local map), identify (corners, doors, exit).
+- MODE_IDLE, MODE_DISABLE: the world model is left as it is.
 """
 from __future__ import annotations
 
-from emc.config import PerceptorConfig
+from emc.config import Config
+from emc.perceptor.features import identify
 from emc.perceptor.locate import locate, odometry_pose
+from emc.perceptor.merge import merge
 from emc.perceptor.proximity import close_proximity
+from emc.perceptor.scan import fit_walls
+from emc.perceptor.types import LocalMap
 from emc.world_model import Mode, Status, WorldModel
 
 
 class Perceptor:
-    def __init__(self, config: PerceptorConfig):
+    def __init__(self, config: Config):
         self.config = config
 
     def step(self, world: WorldModel) -> None:
@@ -28,5 +34,15 @@ class Perceptor:
         if world.odometry_is_new:
             world.pose = locate(world.odometry, world.zero_pose)
         if world.laser_is_new:
-            world.proximity = close_proximity(world.laser, self.config.proximity_radius)
+            world.proximity = close_proximity(world.laser, self.config.perceptor.proximity_radius)
+            if mode == Mode.MODE_EXECUTE:
+                self._map(world)
         world.perceptor_status = Status.STATE_DONE if mode == Mode.MODE_INIT else Status.STATE_BUSY
+
+    def _map(self, world: WorldModel) -> None:
+        scan = world.laser
+        world.current_scan = fit_walls(scan, self.config.scan)
+        local = world.local_map if world.local_map is not None else LocalMap()
+        local = merge(local, world.current_scan, world.pose, world.time, self.config.merge)
+        world.local_map = identify(local, world.pose, scan.angles(), scan.ranges.astype(float), world.time,
+                                   self.config.features, world.rejected_doors)

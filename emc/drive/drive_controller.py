@@ -1,0 +1,81 @@
+"""The drive controller block: drive to the world model's next node with a potential field.
+
+Modes: MODE_EXECUTE drives to `world.next_node` (a pose in the frame the robot knows
+itself in: the map once fitted, else the zero frame); MODE_IDLE and MODE_DISABLE stop.
+Status: STATE_DONE on arrival (0.1 m, 0.1 rad), STATE_BUSY on the way, STATE_ERROR when
+blocked (no progress for a while, or the target inside an obstacle) so that the planner
+and the task manager can react.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from emc.config import DriveConfig, RobotConfig
+from emc.drive import potential_field as pf
+from emc.geometry import Pose, wrap_angle
+from emc.world_model import ZERO_TWIST, Mode, Status, Twist, WorldModel
+
+HALF_X, HALF_Y = 0.1, 0.2  # PICO's footprint, x in [-0.1, 0.1], y in [-0.2, 0.2]
+
+
+class DriveController:
+    def __init__(self, config: DriveConfig, robot: RobotConfig):
+        self.config = config
+        self.robot = robot
+        self._target: Pose | None = None
+        self._best = math.inf
+        self._best_time = 0.0
+
+    def step(self, world: WorldModel) -> None:
+        if world.drive_mode != Mode.MODE_EXECUTE or world.next_node is None:
+            world.command = ZERO_TWIST
+            world.drive_status = Status.STATE_DONE
+            self._target = None
+            return
+        pose = world.map_pose if world.map_pose is not None else world.pose
+        target = world.next_node
+        rel = target.relative_to(pose)
+        distance = math.hypot(rel.x, rel.y)
+        heading_error = 0.0 if math.isnan(target.a) else float(wrap_angle(target.a - pose.a))
+        final = world.destination is None or _same(world.destination, target)
+        if final and distance < self.config.arrive_distance and abs(heading_error) < self.config.arrive_heading:
+            world.command = ZERO_TWIST
+            world.drive_status = Status.STATE_DONE
+            return
+        if self._blocked(world, target, distance + abs(heading_error) * HALF_Y, rel):
+            world.command = ZERO_TWIST
+            world.drive_status = Status.STATE_ERROR
+            return
+        world.command = self.command(np.array((rel.x, rel.y)), heading_error, world.proximity, final)
+        world.drive_status = Status.STATE_BUSY
+
+    def command(self, target_xy: np.ndarray, heading_error: float, points: np.ndarray, final: bool) -> Twist:
+        """The potential-field velocity towards a target given in the robot frame."""
+        c = self.config
+        velocity = pf.attraction(target_xy, c.max_speed, c.slow_radius if final else 0.0)
+        velocity = velocity + pf.repulsion(points, HALF_X, HALF_Y, c.repulsion_influence, c.repulsion_gain)
+        velocity = pf.clip_per_axis(velocity, self.robot.max_vx, self.robot.max_vy)
+        velocity = pf.guard_speed(velocity, points, HALF_X, HALF_Y, c.guard_margin, c.guard_deceleration, c.guard_latency)
+        turn = pf.heading_rate(heading_error, c.heading_gain, self.robot.max_va)
+        return Twist(float(velocity[0]), float(velocity[1]), turn)
+
+    def _blocked(self, world: WorldModel, target: Pose, remaining: float, rel: Pose) -> bool:
+        """No progress towards this target for blocked_time, or the target is occupied."""
+        if self._target is None or not _same(self._target, target, tolerance=0.5):  # a new target, not a moving one
+            self._target, self._best, self._best_time = target, remaining, world.time
+        if remaining < self._best - self.config.blocked_progress:
+            self._best, self._best_time = remaining, world.time
+        if world.time - self._best_time > self.config.blocked_time:
+            return True
+        points = world.proximity
+        if len(points) and math.hypot(rel.x, rel.y) < 0.7:
+            near = np.hypot(points[:, 0] - rel.x, points[:, 1] - rel.y)
+            return bool(np.any(near < self.config.target_clearance))
+        return False
+
+
+def _same(a: Pose, b: Pose, tolerance: float = 0.05) -> bool:
+    return math.hypot(a.x - b.x, a.y - b.y) < tolerance and (
+        (math.isnan(a.a) and math.isnan(b.a)) or abs(float(wrap_angle(a.a - b.a))) < tolerance)

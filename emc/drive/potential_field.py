@@ -1,0 +1,100 @@
+"""The potential field of the drive controller, and the guard that keeps it off walls.
+
+Attraction pulls the robot towards its target; every laser point within the proximity
+radius pushes it away, harder the closer it is to the footprint (not to the centre: PICO
+is a 0.2 x 0.4 m box, and a door jamb meets its corner first). The sum is a velocity in
+the robot frame. A last guard limits the speed along that velocity so the robot can
+always stop before its footprint would touch a point: the field steers, the guard makes
+sure nothing is hit.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def footprint_clearance(points: np.ndarray, half_x: float, half_y: float) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from each point (robot frame) to the footprint rectangle, and the unit
+    vector from the rectangle's nearest point towards the point (zero inside)."""
+    nearest = np.column_stack((np.clip(points[:, 0], -half_x, half_x), np.clip(points[:, 1], -half_y, half_y)))
+    away = points - nearest
+    dist = np.hypot(away[:, 0], away[:, 1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(dist[:, None] > 1e-9, away / dist[:, None], 0.0)
+    return dist, unit
+
+
+def attraction(target: np.ndarray, speed: float, slow_radius: float) -> np.ndarray:
+    """Velocity towards `target` (robot frame): full speed far away, slowing linearly
+    within slow_radius of it (slow_radius 0: never slow down)."""
+    dist = float(np.hypot(*target))
+    if dist < 1e-9:
+        return np.zeros(2)
+    scale = speed if slow_radius <= 0 else speed * min(1.0, dist / slow_radius)
+    return target / dist * scale
+
+
+def repulsion(points: np.ndarray, half_x: float, half_y: float, influence: float, gain: float) -> np.ndarray:
+    """Sum of the pushes of all points closer than `influence` to the footprint: each
+    gain * (1/d - 1/influence), pointing from the point to the robot."""
+    if len(points) == 0:
+        return np.zeros(2)
+    dist, unit = footprint_clearance(points, half_x, half_y)
+    near = (dist < influence) & (dist > 1e-6)
+    if not np.any(near):
+        return np.zeros(2)
+    magnitude = gain * (1.0 / dist[near] - 1.0 / influence)
+    # average rather than sum: a wall of 200 beams must not push 200 times harder than a pole
+    return -(unit[near] * magnitude[:, None]).sum(axis=0) / max(1.0, math.sqrt(np.count_nonzero(near)))
+
+
+def free_distance(points: np.ndarray, direction: np.ndarray, half_x: float, half_y: float) -> float:
+    """How far the footprint can translate along the unit `direction` before it touches
+    a point (robot frame, slab test per point; +inf when nothing is in the way). A point
+    already inside the rectangle blocks only the directions that lead towards it."""
+    if len(points) == 0:
+        return math.inf
+    lo = np.full(len(points), -np.inf)
+    hi = np.full(len(points), np.inf)
+    for axis, half in ((0, half_x), (1, half_y)):
+        u = direction[axis]
+        p = points[:, axis]
+        if abs(u) < 1e-12:
+            hi = np.where(np.abs(p) <= half, hi, -np.inf)
+        else:
+            a, b = (p - half) / u, (p + half) / u
+            lo = np.maximum(lo, np.minimum(a, b))
+            hi = np.minimum(hi, np.maximum(a, b))
+    ahead = (lo <= hi) & (hi >= 0.0)
+    inside = ahead & (lo < 0.0)
+    towards = points @ direction > 0.0
+    blocking = ahead & (~inside | towards)
+    return float(np.maximum(lo[blocking], 0.0).min()) if np.any(blocking) else math.inf
+
+
+def guard_speed(velocity: np.ndarray, points: np.ndarray, half_x: float, half_y: float,
+                margin: float, deceleration: float, latency: float) -> np.ndarray:
+    """Scale the velocity down so the robot can stop `margin` short of any point along it."""
+    speed = float(np.hypot(*velocity))
+    if speed < 1e-9:
+        return velocity
+    room = free_distance(points, velocity / speed, half_x + margin, half_y + margin)
+    if math.isinf(room):
+        return velocity
+    # largest v with v * latency + v^2 / (2 a) <= room
+    a = deceleration
+    allowed = max(0.0, -a * latency + math.sqrt((a * latency) ** 2 + 2.0 * a * room))
+    return velocity * min(1.0, allowed / speed)
+
+
+def clip_per_axis(velocity: np.ndarray, max_x: float, max_y: float) -> np.ndarray:
+    """Scale (keeping the direction) so that |vx| <= max_x and |vy| <= max_y: a holonomic
+    base with per-axis caps is fastest on the diagonal (0.71 m/s for 0.5 per axis)."""
+    scale = max(abs(velocity[0]) / max_x, abs(velocity[1]) / max_y, 1.0)
+    return velocity / scale
+
+
+def heading_rate(error: float, gain: float, max_rate: float) -> float:
+    """Proportional heading control, capped."""
+    return max(-max_rate, min(max_rate, gain * error))

@@ -1,0 +1,250 @@
+"""Identify: corners (convex or concave as seen from the robot), doors, possible doors and
+the exit, from the local map and the current scan.
+
+The original detector needed two convex corners, or two loose ends facing each other,
+and so missed the 2019 exit. Here any free wall end (loose, or a convex corner) pairs
+with another free end *or with the nearest point of another wall* (a corridor flush with
+a room corner), as long as the opening lies roughly in line with the wall it ends. Each
+opening is then checked against the laser: a door is an opening the robot has seen
+through, with the beams going on well past it.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from emc.config import FeaturesConfig
+from emc.geometry import Pose
+from emc.perceptor.types import Corner, CornerKind, Door, Exit, LocalMap, Wall
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _closest_on_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """The point of segment ab nearest to p, and its parameter along ab (0..1)."""
+    ab = b - a
+    t = float(np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0))
+    return a + t * ab, t
+
+
+def find_corners(walls: list[Wall], robot_xy: np.ndarray, config: FeaturesConfig) -> list[Corner]:
+    """Wall ends joined to another wall end within `corner_radius` form corners; the rest
+    are loose ends, unless they touch the middle of another wall (a T: an overshooting
+    room corner), which makes them neither."""
+    corners: list[Corner] = []
+    if not walls:
+        return corners
+    ends = np.array([[w.start, w.end] for w in walls]).reshape(-1, 2)      # row 2i+e: wall i end e
+    owner = np.repeat(np.arange(len(walls)), 2)
+    dist = np.hypot(*(ends[:, None, :] - ends[None, :, :]).transpose(2, 0, 1))
+    dist[owner[:, None] == owner[None, :]] = np.inf
+    used = np.zeros(len(ends), dtype=bool)
+    for k in np.argsort(dist.min(axis=1)):
+        if used[k]:
+            continue
+        j = int(np.argmin(np.where(used, np.inf, dist[k])))
+        wi, ei = divmod(int(k), 2)
+        if dist[k, j] <= config.corner_radius:
+            wj, ej = divmod(j, 2)
+            used[k] = used[j] = True
+            corner = (ends[k] + ends[j]) / 2.0
+            d1 = ends[k ^ 1] - ends[k]
+            d2 = ends[j ^ 1] - ends[j]
+            d1, d2 = d1 / np.hypot(*d1), d2 / np.hypot(*d2)
+            if np.dot(d1, d2) < -math.cos(math.radians(config.straight_angle_deg)):
+                continue  # two pieces of one straight wall: no corner
+            v = robot_xy - corner
+            inside = np.sign(_cross(d1, v)) == np.sign(_cross(d1, d2)) and np.sign(_cross(v, d2)) == np.sign(_cross(d1, d2))
+            kind = CornerKind.CONCAVE if inside else CornerKind.CONVEX
+            corners.append(Corner(corner, kind, (wi, wj), (ei, ej)))
+        else:
+            used[k] = True
+            if not _touches_other_wall(ends[k], wi, walls, config.corner_radius):
+                corners.append(Corner(ends[k].copy(), CornerKind.LOOSE, (wi,), (ei,)))
+    return corners
+
+
+def _touches_other_wall(point: np.ndarray, own: int, walls: list[Wall], radius: float) -> bool:
+    for i, wall in enumerate(walls):
+        if i != own:
+            nearest, _ = _closest_on_segment(point, wall.start, wall.end)
+            if np.hypot(*(nearest - point)) <= radius:
+                return True
+    return False
+
+
+def find_openings(walls: list[Wall], corners: list[Corner], robot_xy: np.ndarray,
+                  config: FeaturesConfig) -> list[Door]:
+    """Doors and possible doors: free ends paired with free ends or with walls."""
+    free = [c for c in corners if c.kind is not CornerKind.CONCAVE]
+    found: list[Door] = []
+    for c in free:
+        wall_index, end = c.walls[0], c.ends[0]
+        if c.kind is CornerKind.CONVEX:
+            # the room wall is the one whose line the opening continues; try both
+            candidates = list(zip(c.walls, c.ends))
+        else:
+            candidates = [(wall_index, end)]
+        for wi, ei in candidates:
+            wall = walls[wi]
+            outward = wall.direction if ei == 1 else -wall.direction
+            for partner, kind in _partners(c, wi, free, walls):
+                gap = partner - c.position
+                width = float(np.hypot(*gap))
+                if not config.min_door_width <= width <= config.max_door_width:
+                    continue
+                if np.dot(gap / width, outward) < math.cos(math.radians(config.in_line_deg)):
+                    continue
+                evidence = f"{c.kind.value}+{kind}"
+                door = Door(c.position.copy(), partner.copy(), evidence == "convex+convex", evidence)
+                normal = np.array((-gap[1], gap[0])) / width
+                if np.dot(normal, robot_xy - door.centre) > 0:
+                    normal = -normal                       # out of the room: away from the robot
+                door.axis = normal
+                found.append(door)
+    return _dedupe(found, config.door_match_distance)
+
+
+def _partners(c: Corner, wall_index: int, free: list[Corner], walls: list[Wall]):
+    for other in free:
+        if other is not c and not set(other.walls) & set(c.walls):
+            yield other.position, other.kind.value
+    for i, wall in enumerate(walls):
+        if i not in c.walls:
+            nearest, t = _closest_on_segment(c.position, wall.start, wall.end)
+            if 0.0 < t < 1.0:
+                yield nearest, "wall"
+
+
+def _dedupe(doors: list[Door], distance: float) -> list[Door]:
+    """One door per opening: keep the best evidence (certain first, then narrowest)."""
+    doors = sorted(doors, key=lambda d: (not d.certain, d.width))
+    kept: list[Door] = []
+    for door in doors:
+        if all(np.hypot(*(door.centre - k.centre)) > distance for k in kept):
+            kept.append(door)
+    return kept
+
+
+def see_through(door: Door, scan_angles: np.ndarray, scan_ranges: np.ndarray, pose: Pose,
+                config: FeaturesConfig) -> bool | None:
+    """Look through the opening with this scan: True when most beams aimed through it go
+    on well past it, False when most stop at it, None when too few beams aim through it."""
+    inv = pose.inverse()
+    a, b = inv.transform_points(np.array([door.a, door.b]))
+    bearing_a, bearing_b = math.atan2(a[1], a[0]), math.atan2(b[1], b[0])
+    span = (bearing_b - bearing_a + math.pi) % (2 * math.pi) - math.pi
+    lo = bearing_a if span > 0 else bearing_b
+    width = abs(span)
+    shrink = width * config.see_through_margin
+    rel = (scan_angles - lo - shrink + math.pi) % (2 * math.pi) - math.pi
+    inside = (rel >= 0) & (rel <= width - 2 * shrink)
+    if np.count_nonzero(inside) < config.see_through_min_beams:
+        return None
+    # distance along each beam to the opening's line
+    e = b - a
+    angles = scan_angles[inside]
+    denom = np.cos(angles) * e[1] - np.sin(angles) * e[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_line = (a[0] * e[1] - a[1] * e[0]) / denom
+    ranges = np.where(np.isfinite(scan_ranges[inside]) | (scan_ranges[inside] > 0), scan_ranges[inside], np.nan)
+    valid = np.isfinite(t_line) & (t_line > 0) & ~np.isnan(ranges)
+    if np.count_nonzero(valid) < config.see_through_min_beams:
+        return None
+    beyond = ranges[valid] > t_line[valid] + config.see_through_depth
+    share = np.count_nonzero(beyond) / np.count_nonzero(valid)
+    if share >= config.see_through_share:
+        return True
+    if share <= 1.0 - config.see_through_share:
+        return False
+    return None
+
+
+def track_doors(previous: list[Door], current: list[Door], votes: dict[int, bool | None], time: float,
+                config: FeaturesConfig) -> list[Door]:
+    """Carry doors and their votes over time, matching openings by their centres."""
+    tracked = [d for d in previous]
+    for k, door in enumerate(current):
+        match = next((t for t in tracked if np.hypot(*(t.centre - door.centre)) <= config.door_match_distance), None)
+        if match is None:
+            match = door
+            tracked.append(match)
+        else:  # newest geometry, oldest axis (the side of the room it was first seen from)
+            match.a, match.b, match.certain, match.evidence = door.a, door.b, door.certain or match.certain, door.evidence
+        vote = votes.get(k)
+        if vote is True:
+            match.open_votes += 1
+        elif vote is False:
+            match.closed_votes += 1
+        match.last_seen = time
+    return tracked
+
+
+def find_exit(door: Door, walls: list[Wall], config: FeaturesConfig) -> Exit:
+    """The corridor behind a door: its walls run along the door's axis on either side of
+    its centre. Their lateral offsets and directions refine the axis; how far they reach
+    says how much of the corridor has been seen."""
+    axis = door.axis
+    across = np.array((-axis[1], axis[0]))
+    centre = door.centre
+    half = door.width / 2.0
+    sides: dict[int, list[tuple[float, float, float]]] = {-1: [], 1: []}
+    reach = 0.0
+    open_end = False
+    for wall in walls:
+        d = wall.direction
+        if abs(np.dot(d, axis)) < math.cos(math.radians(config.corridor_angle_deg)):
+            continue
+        along = np.array([np.dot(wall.start - centre, axis), np.dot(wall.end - centre, axis)])
+        if along.max() < config.corridor_min_depth:
+            continue
+        # the offset at the corridor's mouth: a long wall and an axis a few degrees apart
+        # drift apart along the corridor, so its far end says little about the door
+        mouth = wall.start if along[0] < along[1] else wall.end
+        lateral = float(np.dot(mouth - centre, across))
+        if abs(abs(lateral) - half) > config.corridor_lateral_tolerance:
+            continue
+        direction = d if np.dot(d, axis) > 0 else -d
+        sides[1 if lateral > 0 else -1].append((lateral, math.atan2(direction[1], direction[0]), wall.length))
+        reach = max(reach, float(along.max()))
+    axis_angle = math.atan2(axis[1], axis[0])
+    if sides[1] and sides[-1]:
+        offsets = [np.average([s[0] for s in sides[k]], weights=[s[2] for s in sides[k]]) for k in (1, -1)]
+        centre = centre + across * (offsets[0] + offsets[1]) / 2.0
+        width = offsets[0] - offsets[1]
+        angles = [s[1] for k in (1, -1) for s in sides[k]]
+        weights = [s[2] for k in (1, -1) for s in sides[k]]
+        axis_angle = math.atan2(np.average(np.sin(angles), weights=weights), np.average(np.cos(angles), weights=weights))
+        open_end = True
+    else:
+        width = door.width
+    axis = np.array((math.cos(axis_angle), math.sin(axis_angle)))
+    return Exit(centre, axis, float(width), reach, open_end)
+
+
+def identify(local: LocalMap, pose: Pose, scan_angles: np.ndarray | None, scan_ranges: np.ndarray | None,
+             time: float, config: FeaturesConfig, rejected: list[np.ndarray] = ()) -> LocalMap:
+    """Corners, doors (tracked, with see-through votes from this scan) and the exit."""
+    robot = np.array((pose.x, pose.y))
+    corners = find_corners(local.walls, robot, config)
+    openings = find_openings(local.walls, corners, robot, config)
+    votes: dict[int, bool | None] = {}
+    if scan_angles is not None:
+        for k, door in enumerate(openings):
+            votes[k] = see_through(door, scan_angles, scan_ranges, pose, config)
+    doors = track_doors(local.doors, openings, votes, time, config)
+    best = best_door(doors, rejected, config.door_match_distance)
+    exit_ = find_exit(best, local.walls, config) if best is not None else None
+    return LocalMap(local.walls, corners, doors, exit_)
+
+
+def best_door(doors: list[Door], rejected: list[np.ndarray] = (), reject_radius: float = 0.5) -> Door | None:
+    """The open door with the most evidence that has not been ruled out."""
+    candidates = [d for d in doors if d.is_open
+                  and all(np.hypot(*(d.centre - r)) > reject_radius for r in rejected)]
+    if not candidates:
+        return None
+    return max(candidates, key=lambda d: (d.open_votes - d.closed_votes, d.certain))

@@ -1,0 +1,111 @@
+"""The drive controller: potential field, speed guard, arrival and blocked detection."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from emc.config import load_config
+from emc.drive import potential_field as pf
+from emc.drive.drive_controller import DriveController
+from emc.geometry import Pose
+from emc.world_model import Mode, Status, WorldModel
+
+CONFIG = load_config()
+
+
+def test_free_distance_is_exact_for_a_point_ahead_and_beside():
+    points = np.array([[0.5, 0.0]])
+    assert pf.free_distance(points, np.array([1.0, 0.0]), 0.1, 0.2) == pytest.approx(0.4)
+    # a point beside the path is never touched
+    assert math.isinf(pf.free_distance(np.array([[0.5, 0.3]]), np.array([1.0, 0.0]), 0.1, 0.2))
+    # moving sideways, the 0.2 half-width meets it
+    assert pf.free_distance(np.array([[0.0, 0.5]]), np.array([0.0, 1.0]), 0.1, 0.2) == pytest.approx(0.3)
+    # diagonal: the corner (0.1, 0.2) meets a point at (0.5, 0.6) after 0.4 * sqrt(2)
+    d = np.array([1.0, 1.0]) / math.sqrt(2)
+    assert pf.free_distance(np.array([[0.5, 0.6]]), d, 0.1, 0.2) == pytest.approx(0.4 * math.sqrt(2))
+
+
+def test_a_point_inside_the_margin_blocks_only_towards_it():
+    inside = np.array([[-0.12, 0.0]])
+    assert pf.free_distance(inside, np.array([1.0, 0.0]), 0.15, 0.25) == math.inf
+    assert pf.free_distance(inside, np.array([-1.0, 0.0]), 0.15, 0.25) == 0.0
+
+
+def test_guard_lets_the_robot_stop_before_a_wall():
+    wall = np.column_stack((np.full(50, 0.25), np.linspace(-1, 1, 50)))
+    v = pf.guard_speed(np.array([0.5, 0.0]), wall, 0.1, 0.2, 0.03, 1.2, 0.1)
+    room = 0.25 - 0.1 - 0.03
+    assert v[0] < 0.5
+    assert v[0] * 0.1 + v[0] ** 2 / (2 * 1.2) == pytest.approx(room)
+    far = pf.guard_speed(np.array([0.5, 0.0]), wall + [5.0, 0.0], 0.1, 0.2, 0.03, 1.2, 0.1)
+    assert far[0] == pytest.approx(0.5)
+
+
+def test_clip_per_axis_keeps_direction_and_allows_the_diagonal():
+    v = pf.clip_per_axis(np.array([1.0, 1.0]), 0.5, 0.5)
+    assert v == pytest.approx([0.5, 0.5])
+    assert np.hypot(*v) == pytest.approx(0.7071, abs=1e-4)
+    v = pf.clip_per_axis(np.array([2.0, 0.5]), 0.5, 0.5)
+    assert v == pytest.approx([0.5, 0.125])
+
+
+def test_repulsion_pushes_away_from_a_near_wall_and_ignores_far_ones():
+    wall = np.column_stack((np.linspace(-1, 1, 100), np.full(100, 0.3)))  # 0.1 from the left side
+    push = pf.repulsion(wall, 0.1, 0.2, 0.25, 0.015)
+    assert push[1] < 0 and abs(push[0]) < 1e-9
+    assert np.all(pf.repulsion(wall + [0, 1.0], 0.1, 0.2, 0.25, 0.015) == 0)
+
+
+def world_at(target: Pose, pose: Pose = Pose(), points=np.empty((0, 2))) -> WorldModel:
+    w = WorldModel(drive_mode=Mode.MODE_EXECUTE, next_node=target, destination=target, pose=pose)
+    w.proximity = points
+    return w
+
+
+def test_drives_towards_the_target_at_full_speed_and_arrives():
+    drive = DriveController(CONFIG.drive, CONFIG.robot)
+    w = world_at(Pose(3.0, 0.0, 0.0))
+    drive.step(w)
+    assert w.drive_status == Status.STATE_BUSY
+    assert w.command.vx == pytest.approx(0.5) and abs(w.command.vy) < 1e-9
+    w = world_at(Pose(0.05, 0.03, 0.05))
+    drive.step(w)
+    assert w.drive_status == Status.STATE_DONE and w.command.vx == 0.0
+
+
+def test_turns_towards_the_target_heading_within_the_cap():
+    drive = DriveController(CONFIG.drive, CONFIG.robot)
+    w = world_at(Pose(0.0, 0.0, 2.0))
+    drive.step(w)
+    assert w.command.va == pytest.approx(1.2)
+
+
+def test_no_progress_for_the_blocked_time_is_an_error():
+    drive = DriveController(CONFIG.drive, CONFIG.robot)
+    wall = np.column_stack((np.full(40, 0.12), np.linspace(-0.5, 0.5, 40)))  # within the guard margin
+    status = None
+    for tick in range(int((CONFIG.drive.blocked_time + 0.5) * 20)):
+        w = world_at(Pose(2.0, 0.0, 0.0), points=wall)
+        w.time = tick / 20
+        drive.step(w)
+        status = w.drive_status
+        assert w.command.vx <= 1e-9  # the guard never drives into it
+    assert status == Status.STATE_ERROR
+
+
+def test_a_target_inside_an_obstacle_is_an_error():
+    drive = DriveController(CONFIG.drive, CONFIG.robot)
+    box = np.array([[0.5, 0.0], [0.52, 0.05], [0.48, -0.05]])
+    w = world_at(Pose(0.5, 0.0, 0.0), points=box)
+    drive.step(w)
+    assert w.drive_status == Status.STATE_ERROR and w.command.vx == 0.0
+
+
+def test_idle_stops():
+    drive = DriveController(CONFIG.drive, CONFIG.robot)
+    w = world_at(Pose(3.0, 0.0, 0.0))
+    w.drive_mode = Mode.MODE_IDLE
+    drive.step(w)
+    assert (w.command.vx, w.command.vy, w.command.va) == (0.0, 0.0, 0.0)

@@ -33,6 +33,7 @@ class RobotConfig:
 @dataclass(frozen=True)
 class PerceptorConfig:
     proximity_radius: float
+    memory_spacing: float
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,7 @@ class FeaturesConfig:
     see_through_min_beams: int
     see_through_depth: float
     see_through_share: float
+    shut_tolerance: float
     corridor_angle_deg: float
     corridor_min_depth: float
     corridor_lateral_tolerance: float
@@ -84,6 +86,7 @@ class DriveConfig:
     guard_deceleration: float
     guard_latency: float
     heading_gain: float
+    turn_lookahead: float
     arrive_distance: float
     arrive_heading: float
     blocked_time: float

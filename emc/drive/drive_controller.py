@@ -59,6 +59,8 @@ class DriveController:
         velocity = pf.clip_per_axis(velocity, self.robot.max_vx, self.robot.max_vy)
         velocity = pf.guard_speed(velocity, points, HALF_X, HALF_Y, c.guard_margin, c.guard_deceleration, c.guard_latency)
         turn = pf.heading_rate(heading_error, c.heading_gain, self.robot.max_va)
+        if not pf.rotation_is_clear(points, turn * c.turn_lookahead, HALF_X + c.guard_margin, HALF_Y + c.guard_margin):
+            turn = 0.0  # a corner would swing into something: drive on, turn later
         return Twist(float(velocity[0]), float(velocity[1]), turn)
 
     def _blocked(self, world: WorldModel, target: Pose, remaining: float, rel: Pose) -> bool:

@@ -98,3 +98,21 @@ def clip_per_axis(velocity: np.ndarray, max_x: float, max_y: float) -> np.ndarra
 def heading_rate(error: float, gain: float, max_rate: float) -> float:
     """Proportional heading control, capped."""
     return max(-max_rate, min(max_rate, gain * error))
+
+
+def rotation_is_clear(points: np.ndarray, angle: float, half_x: float, half_y: float, steps: int = 4) -> bool:
+    """Whether the footprint can turn by `angle` on the spot without a corner meeting a
+    point (checked at `steps` angles along the way)."""
+    if len(points) == 0 or angle == 0.0:
+        return True
+    reach = math.hypot(half_x, half_y)
+    near = points[np.hypot(points[:, 0], points[:, 1]) <= reach]
+    if len(near) == 0:
+        return True
+    for k in range(1, steps + 1):
+        c, s = math.cos(-angle * k / steps), math.sin(-angle * k / steps)
+        x = c * near[:, 0] - s * near[:, 1]   # the points as seen from the turned footprint
+        y = s * near[:, 0] + c * near[:, 1]
+        if np.any((np.abs(x) <= half_x) & (np.abs(y) <= half_y)):
+            return False
+    return True

@@ -154,11 +154,14 @@ def see_through(door: Door, scan_angles: np.ndarray, scan_ranges: np.ndarray, po
     valid = np.isfinite(t_line) & (t_line > 0) & ~np.isnan(ranges)
     if np.count_nonzero(valid) < config.see_through_min_beams:
         return None
+    # open: the beams go on past the opening (into a corridor they soon meet its side
+    # walls, so the depth asked for is small); shut: they stop on the opening's line
+    count = np.count_nonzero(valid)
     beyond = ranges[valid] > t_line[valid] + config.see_through_depth
-    share = np.count_nonzero(beyond) / np.count_nonzero(valid)
-    if share >= config.see_through_share:
+    stopped = np.abs(ranges[valid] - t_line[valid]) < config.shut_tolerance
+    if np.count_nonzero(beyond) >= config.see_through_share * count:
         return True
-    if share <= 1.0 - config.see_through_share:
+    if np.count_nonzero(stopped) >= config.see_through_share * count:
         return False
     return None
 
@@ -172,8 +175,10 @@ def track_doors(previous: list[Door], current: list[Door], votes: dict[int, bool
         if match is None:
             match = door
             tracked.append(match)
-        else:  # newest geometry, oldest axis (the side of the room it was first seen from)
+        else:  # the newest geometry, on the side of the room it was first seen from
+            side = match.axis
             match.a, match.b, match.certain, match.evidence = door.a, door.b, door.certain or match.certain, door.evidence
+            match.axis = door.axis if np.dot(door.axis, side) >= 0 else -door.axis
         vote = votes.get(k)
         if vote is True:
             match.open_votes += 1

@@ -22,3 +22,21 @@ def scan_points(scan: LaserData) -> np.ndarray:
 def close_proximity(scan: LaserData, radius: float) -> np.ndarray:
     points = scan_points(scan)
     return points[np.hypot(points[:, 0], points[:, 1]) <= radius]
+
+
+def remembered_walls(walls_robot: np.ndarray, scan: LaserData, radius: float, spacing: float) -> np.ndarray:
+    """Points along known walls (segments (K, 2, 2) in the robot frame) that lie within
+    `radius` and outside the laser's field of view: PICO cannot see behind itself, and
+    turning on the spot next to a wall must not swing its corners into it."""
+    if len(walls_robot) == 0:
+        return np.empty((0, 2))
+    a, b = walls_robot[:, 0], walls_robot[:, 1]
+    lengths = np.hypot(*(b - a).T)
+    counts = np.maximum(2, np.ceil(lengths / spacing).astype(int) + 1)
+    t = np.concatenate([np.linspace(0.0, 1.0, n) for n in counts])
+    owner = np.repeat(np.arange(len(walls_robot)), counts)
+    points = a[owner] + t[:, None] * (b - a)[owner]
+    near = np.hypot(points[:, 0], points[:, 1]) <= radius
+    bearing = np.arctan2(points[:, 1], points[:, 0])
+    unseen = (bearing < scan.angle_min) | (bearing > scan.angle_min + scan.angle_increment * (len(scan.ranges) - 1))
+    return points[near & unseen]

@@ -108,14 +108,14 @@ def _median(values: list[float]) -> str:
     return f"{statistics.median(values):.2f}" if values else "n/a"
 
 
-def tally(laser: str, results: list[dict]) -> list[str]:
+def tally(laser: str, results: list[dict], what: str) -> list[str]:
     won = [r for r in results if r["success"]]
     reasons = [r["reason"] for r in results]
     standstills = [r["max_standstill_s"] for r in results]
     bounds = [r["bound_s"] for r in results if math.isfinite(r["bound_s"])]
     spec = LASERS[laser]
     name = "contract default" if spec is None else f"{spec['beams']} beams over ±{spec['angle_max']} rad"
-    lines = [f"laser {laser} ({name}): {len(results)} runs",
+    lines = [f"{what}, laser {laser} ({name}): {len(results)} runs",
              f"  wins {len(won)}, collisions {reasons.count('collision')}, timeouts {reasons.count('timeout')}, "
              f"aborted {reasons.count('aborted')}",
              f"  standstill: max {max(standstills, default=0.0):.1f} s, "
@@ -181,8 +181,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"escape benchmark: escape_2019.json x {len(MAP_SEEDS)} seeds + {args.rooms} generated rooms, "
           f"{len(todo)} runs in {time.perf_counter() - started:.0f} s wall ({args.jobs} jobs)")
     for laser in lasers:
-        for line in tally(laser, [r for r in results if r["laser"] == laser]):
-            print(line)
+        for what, group in (("escape_2019.json", lambda r: r["world"] == "escape_2019"),
+                            ("generated rooms", lambda r: r["world"] != "escape_2019")):
+            runs = [r for r in results if r["laser"] == laser and group(r)]
+            if runs:
+                for line in tally(laser, runs, what):
+                    print(line)
     if args.save_failures:
         lines = save_failures(results, Path(args.save_failures))
         print(f"failing worlds: {len(lines)} written to {args.save_failures}")

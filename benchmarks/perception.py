@@ -23,6 +23,7 @@ import numpy as np
 from emc.config import Config, load_config
 from emc.geometry import Pose
 from emc.io import LaserData
+from emc.perceptor.features import identify
 from emc.perceptor.merge import merge
 from emc.perceptor.scan import fit_walls
 from emc.perceptor.types import LocalMap, Wall
@@ -91,16 +92,52 @@ def stage_merge(scene: Scene, repeats: int) -> tuple[float, str]:
     return seconds, f"{len(scene.walls)} scan walls into a local map of {len(scene.local.walls)} walls"
 
 
+def stage_identify(scene: Scene, repeats: int) -> tuple[float, str]:
+    cfg = scene.config.features
+    merged = merge(scene.local, scene.walls, scene.pose, scene.time, scene.config.merge)
+    angles, ranges = scene.scan.angles(), scene.scan.ranges.astype(float)
+    seconds = _median(lambda: identify(merged, scene.pose, angles, ranges, scene.time, cfg), repeats)
+    found = identify(merged, scene.pose, angles, ranges, scene.time, cfg)
+    return seconds, f"{len(found.corners)} corners, {len(found.doors)} openings"
+
+
+def stage_perception(scene: Scene, repeats: int) -> tuple[float, str]:
+    """All three, as the perceptor runs them on every new scan."""
+    c = scene.config
+    angles, ranges = scene.scan.angles(), scene.scan.ranges.astype(float)
+
+    def once() -> None:
+        walls = fit_walls(scene.scan, c.scan)
+        identify(merge(scene.local, walls, scene.pose, scene.time, c.merge), scene.pose, angles, ranges,
+                 scene.time, c.features)
+    return _median(once, repeats), "fit_walls + merge + identify (target <= 1 ms)"
+
+
 STAGES: list[tuple[str, Callable[[Scene, int], tuple[float, str]]]] = [
     ("fit_walls", stage_fit_walls),
     ("merge", stage_merge),
+    ("identify", stage_identify),
+    ("all three", stage_perception),
 ]
+
+
+def real_time_factor(world_path: str, runs: int) -> list[float]:
+    """Simulated seconds per wall second of whole escape runs (simulator + every block)."""
+    from emc.app import run_trial
+    config = load_config()
+    world = load_world(world_path, "escape")
+    factors = []
+    for seed in range(runs):
+        report = run_trial("escape", world, seed, config).report
+        factors.append(report["sim_time_s"] / report["wall_time_s"])
+    return factors
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--world", default=str(ROOT / "maps" / "escape_2019.json"))
     parser.add_argument("--repeats", type=int, default=1000, help="timed calls per stage (>= 200)")
+    parser.add_argument("--runs", type=int, default=5, help="whole escape runs for the real-time factor")
     args = parser.parse_args()
     repeats = max(args.repeats, 200)
     scene = build_scene(args.world)
@@ -109,6 +146,11 @@ def main() -> None:
     for name, stage in STAGES:
         seconds, note = stage(scene, repeats)
         print(f"  {name:<10} {seconds * 1000:8.3f} ms   ({note})")
+    if "escape" in Path(args.world).name:
+        factors = real_time_factor(args.world, args.runs)
+        print(f"whole stack on {Path(args.world).name}: real-time factor {statistics.median(factors):.1f}x "
+              f"(median of {args.runs} runs, seeds 0-{args.runs - 1}: {', '.join(f'{f:.1f}' for f in factors)}; "
+              f"target >= 30x)")
 
 
 if __name__ == "__main__":

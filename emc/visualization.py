@@ -40,6 +40,9 @@ CABINET, CABINET_FRONT, START_GREEN = (0, 170, 220), (0, 255, 255), (0, 140, 0)
 PATH_GREEN, DEST_RED, ROBOT = (0, 200, 0), (0, 0, 230), (255, 255, 0)
 PERSON, FINISH = (30, 110, 230), (0, 160, 0)
 CORNER_COLOURS = {"convex": LIGHT_BLUE, "concave": DARK_BLUE, "loose": LOOSE}
+DOOR_OPEN, DOOR_POSSIBLE, DOOR_REJECTED, EXIT = (0, 255, 255), (0, 200, 255), (80, 80, 200), (255, 0, 255)
+FREE, BLOCKED = (0, 220, 0), (40, 40, 255)
+PROXIMITY_SECTORS = 36       # directions shown free (green) or blocked (red) on the proximity circle
 
 
 class TruthLike(Protocol):
@@ -204,6 +207,26 @@ def _template(canvas: Canvas, gmap: Any) -> np.ndarray:
     return canvas._template[1]
 
 
+def _draw_doors(img, canvas: Canvas, zero: Pose, local: Any, rejected: Any) -> None:
+    """Doors (seen through: yellow), possible doors (orange, thin), the exit's axis
+    (magenta arrow) and openings ruled out (dim red crosses), all in the zero frame."""
+    for door in getattr(local, "doors", ()) or ():
+        ends = zero.transform_points(np.array([door.a, door.b]))
+        is_open = bool(getattr(door, "is_open", False))
+        canvas.segments(img, ends[None], DOOR_OPEN if is_open else DOOR_POSSIBLE, 3 if is_open else 1)
+    exit_ = getattr(local, "exit", None)
+    if exit_ is not None:
+        start = exit_.entrance
+        end = start + exit_.axis * max(exit_.length_seen, 1.0)
+        pts = zero.transform_points(np.array([start, end]))
+        canvas.arrow(img, pts[0], pts[1], EXIT, 2)
+    for centre in rejected or ():
+        c = zero.transform_points(np.asarray(centre, float).reshape(1, 2))[0]
+        d = 0.08
+        canvas.segments(img, np.array([[[c[0] - d, c[1] - d], [c[0] + d, c[1] + d]],
+                                       [[c[0] - d, c[1] + d], [c[0] + d, c[1] - d]]]), DOOR_REJECTED, 2)
+
+
 def _mode(m: Any) -> str:
     return str(getattr(m, "value", m))
 
@@ -242,20 +265,34 @@ def draw_world_model(img: np.ndarray, canvas: Canvas, world: WorldModel, *, map_
         canvas.segments(img, robot.transform_points(scan.reshape(-1, 2)), RED, 1)
     canvas.points(img, robot.transform_points(_laser_points(world.laser)), RED, 2)
 
+    _draw_doors(img, canvas, zero, local, getattr(world, "rejected_doors", ()))
+
     prox = np.asarray(world.proximity, dtype=float).reshape(-1, 2)
     if len(prox):
         radius = getattr(world, "proximity_radius", None) or float(np.linalg.norm(prox, axis=1).max())
         canvas.circle(img, (robot.x, robot.y), radius, ORANGE, 1)
         canvas.points(img, robot.transform_points(prox), ORANGE, 2)
+        # the seed's free/blocked directions: a sector is blocked when a point lies in it
+        sector = ((np.arctan2(prox[:, 1], prox[:, 0]) + math.pi) / (2 * math.pi) * PROXIMITY_SECTORS).astype(int)
+        blocked = np.zeros(PROXIMITY_SECTORS, dtype=bool)
+        blocked[np.clip(sector, 0, PROXIMITY_SECTORS - 1)] = True
+        angles = -math.pi + (np.arange(PROXIMITY_SECTORS) + 0.5) * 2 * math.pi / PROXIMITY_SECTORS
+        marks = robot.transform_points(radius * np.column_stack((np.cos(angles), np.sin(angles))))
+        canvas.points(img, marks[~blocked], FREE, 3)
+        canvas.points(img, marks[blocked], BLOCKED, 3)
 
+    # targets live in the frame the robot knows itself in: the map once fitted, else the zero frame
+    target_frame = Pose() if world.map_pose is not None else zero
     if world.path:
-        path = np.array([(p.x, p.y) for p in world.path])
+        path = target_frame.transform_points(np.array([(p.x, p.y) for p in world.path]))
         canvas.polyline(img, path, PATH_GREEN, 2)
         canvas.points(img, path, PATH_GREEN, 3)
     if world.next_node is not None:
-        canvas.circle(img, (world.next_node.x, world.next_node.y), 0.07, DARK_BLUE, -1)
+        canvas.circle(img, target_frame.transform_points(np.array([[world.next_node.x, world.next_node.y]]))[0],
+                      0.07, DARK_BLUE, -1)
     if world.destination is not None:
-        canvas.circle(img, (world.destination.x, world.destination.y), 0.07, DEST_RED, -1)
+        canvas.circle(img, target_frame.transform_points(np.array([[world.destination.x, world.destination.y]]))[0],
+                      0.07, DEST_RED, -1)
 
     canvas.polyline(img, robot.transform_points(FOOTPRINT), ROBOT, 2, closed=True)
     canvas.arrow(img, (robot.x, robot.y), robot.transform_points(np.array([[0.35, 0.0]]))[0], ROBOT, 2)

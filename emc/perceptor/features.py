@@ -23,11 +23,12 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
-def _closest_on_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
-    """The point of segment ab nearest to p, and its parameter along ab (0..1)."""
-    ab = b - a
-    t = float(np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0))
-    return a + t * ab, t
+def _closest_on_walls(p: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The point of every wall (starts, ends: (K, 2)) nearest to p, and its parameter along
+    the wall (0..1)."""
+    ab = ends - starts
+    t = np.clip(np.einsum("ij,ij->i", p - starts, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0.0, 1.0)
+    return starts + t[:, None] * ab, t
 
 
 def find_corners(walls: list[Wall], robot_xy: np.ndarray, config: FeaturesConfig) -> list[Corner]:
@@ -68,12 +69,12 @@ def find_corners(walls: list[Wall], robot_xy: np.ndarray, config: FeaturesConfig
 
 
 def _touches_other_wall(point: np.ndarray, own: int, walls: list[Wall], radius: float) -> bool:
-    for i, wall in enumerate(walls):
-        if i != own:
-            nearest, _ = _closest_on_segment(point, wall.start, wall.end)
-            if np.hypot(*(nearest - point)) <= radius:
-                return True
-    return False
+    starts = np.array([w.start for w in walls])
+    ends = np.array([w.end for w in walls])
+    nearest, _ = _closest_on_walls(point, starts, ends)
+    dist = np.hypot(*(nearest - point).T)
+    dist[own] = np.inf
+    return bool(np.any(dist <= radius))
 
 
 def find_openings(walls: list[Wall], corners: list[Corner], robot_xy: np.ndarray,
@@ -112,11 +113,12 @@ def _partners(c: Corner, wall_index: int, free: list[Corner], walls: list[Wall])
     for other in free:
         if other is not c and not set(other.walls) & set(c.walls):
             yield other.position, other.kind.value
-    for i, wall in enumerate(walls):
+    starts = np.array([w.start for w in walls])
+    ends = np.array([w.end for w in walls])
+    nearest, t = _closest_on_walls(c.position, starts, ends)
+    for i in np.flatnonzero((t > 0.0) & (t < 1.0)):
         if i not in c.walls:
-            nearest, t = _closest_on_segment(c.position, wall.start, wall.end)
-            if 0.0 < t < 1.0:
-                yield nearest, "wall"
+            yield nearest[i], "wall"
 
 
 def _dedupe(doors: list[Door], distance: float) -> list[Door]:

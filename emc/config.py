@@ -44,6 +44,7 @@ class ScanConfig:
     mean_error: float
     min_points: int
     min_length: float
+    free_beams: int
 
 
 @dataclass(frozen=True)
@@ -74,6 +75,32 @@ class FeaturesConfig:
     corridor_angle_deg: float
     corridor_min_depth: float
     corridor_lateral_tolerance: float
+
+
+@dataclass(frozen=True)
+class LocalizeConfig:
+    resolution: float
+    margin: float
+    truncate: float
+    see_through: float
+    fit_points: int
+    score_points: int
+    coarse_resolution: float
+    coarse_angle_step: float
+    min_clearance: float
+    candidates: int
+    separation_distance: float
+    separation_angle: float
+    unique_margin: float
+    unique_inlier_margin: float
+    refine_iterations: int
+    align_iterations: int
+    reject_distance: float
+    huber: float
+    inlier_distance: float
+    min_inliers: float
+    max_jump: float
+    max_jump_angle: float
 
 
 @dataclass(frozen=True)
@@ -136,6 +163,7 @@ class Config:
     scan: ScanConfig
     merge: MergeConfig
     features: FeaturesConfig
+    localize: LocalizeConfig
     drive: DriveConfig
     escape: EscapeConfig
     sim: SimConfig

@@ -181,10 +181,6 @@ def _draw_global_map(img, canvas: Canvas, gmap: Any) -> None:
     """The static part: drawn once per canvas and map, then copied each frame."""
     if gmap.start_area is not None:
         canvas.polyline(img, gmap.start_area, START_GREEN, 1, closed=True)
-    if gmap.nodes is not None and gmap.nodelinks is not None and len(gmap.nodelinks):
-        canvas.segments(img, gmap.nodes[gmap.nodelinks], WHITE, 1)
-    if gmap.nodes is not None:
-        canvas.points(img, gmap.nodes, WHITE, 2)
     canvas.segments(img, gmap.wall_segments(), PURPLE, 2)
     canvas.dashed(img, gmap.door_segments(), ORANGE, 1)
     for i in range(len(gmap.cabinets)):
@@ -241,11 +237,18 @@ def draw_world_model(img: np.ndarray, canvas: Canvas, world: WorldModel, *, map_
     zero = _zero_to_map(world, anchor)                # zero frame -> map frame
     robot = zero.compose(world.pose)                  # = map_pose once fitted
 
-    if gmap is not None and gmap.nodes is not None:
-        n = len(gmap.nodes)
+    # the roadmap the planner uses (the map's own nodes, or one built from the map)
+    roadmap = getattr(world, "roadmap", None)
+    nodes = getattr(roadmap, "nodes", None) if roadmap is not None else (gmap.nodes if gmap is not None else None)
+    links = getattr(roadmap, "links", None) if roadmap is not None else (gmap.nodelinks if gmap is not None else None)
+    if nodes is not None:
+        n = len(nodes)
+        if links is not None and len(links):
+            canvas.segments(img, nodes[np.asarray(links)], GREY, 1)
+        canvas.points(img, nodes, WHITE, 2)
         broken = [(i, j) for i, j in getattr(world, "broken_links", None) or () if 0 <= i < n and 0 <= j < n]
         if broken:
-            canvas.segments(img, gmap.nodes[np.array(broken)], RED, 2)
+            canvas.segments(img, nodes[np.array(broken)], RED, 2)
 
     local = world.local_map
     walls = _wall_array(getattr(local, "walls", ()))

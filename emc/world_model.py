@@ -74,10 +74,15 @@ class WorldModel:
     zero_pose: Pose | None = None             # the first odometry reading: origin of the zero frame
     pose: Pose = field(default_factory=Pose)  # current pose in the zero frame (odometry)
     map_pose: Pose | None = None              # current pose on the global map; None until the first fit
+    map_from_zero: Pose | None = None         # the zero frame on the global map (the fit, kept aligned)
     fit_score: float | None = None
     rejected_doors: list[np.ndarray] = field(default_factory=list)  # openings found to be no door (zero frame)
 
+    shut_doors: set[int] = field(default_factory=set)  # doorways of the global map the laser saw shut
+
     # --- path planner ------------------------------------------------------------------
+    roadmap: Any = None                       # nodes and links (emc.planner.roadmap.Roadmap)
+    broken_links: set[tuple[int, int]] = field(default_factory=set)
     path: list[Pose] = field(default_factory=list)  # the optimal path ("next set of positions")
     next_node: Pose | None = None             # the drive controller's current target
     destination: Pose | None = None           # where the path ends (the next cabinet's node)
@@ -89,6 +94,7 @@ class WorldModel:
     finished: bool = False                    # the task is done (won, as far as the robot knows)
     gave_up: bool = False                     # the task manager is out of options
     message: str = ""                         # why it finished or gave up, for the operator
+    snapshots: list[dict] = field(default_factory=list)  # cabinet proofs queued for the entry point to save
 
     # --- block modes (task manager) and statuses (blocks) -----------------------------
     perceptor_mode: Mode = Mode.MODE_INIT

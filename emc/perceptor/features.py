@@ -152,7 +152,10 @@ def see_through(door: Door, scan_angles: np.ndarray, scan_ranges: np.ndarray, po
     denom = np.cos(angles) * e[1] - np.sin(angles) * e[0]
     with np.errstate(divide="ignore", invalid="ignore"):
         t_line = (a[0] * e[1] - a[1] * e[0]) / denom
-    ranges = np.where(np.isfinite(scan_ranges[inside]) | (scan_ranges[inside] > 0), scan_ranges[inside], np.nan)
+    # usable: a positive reading, or +inf (no return: the beam went on out of range); NaN,
+    # -inf and 0 are no reading at all
+    ranges = np.where((np.isfinite(scan_ranges[inside]) & (scan_ranges[inside] > 0)) | (scan_ranges[inside] == np.inf),
+                      scan_ranges[inside], np.nan)
     valid = np.isfinite(t_line) & (t_line > 0) & ~np.isnan(ranges)
     if np.count_nonzero(valid) < config.see_through_min_beams:
         return None

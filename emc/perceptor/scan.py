@@ -154,10 +154,17 @@ def fit_walls(scan: LaserData, config: ScanConfig | None = None) -> list[Wall]:
     a = scan.angle_min + scan.angle_increment * idx
     x, y = r * np.cos(a), r * np.sin(a)
 
-    # runs: cut where consecutive points are farther apart than a wall would put them
+    # runs: cut where consecutive points are farther apart than a wall would put them.
+    # Broken beams (NaN, -inf, 0) between two points widen the allowance by as many beam
+    # steps; a few beams with no return (+inf, beyond range_max) between them are free
+    # space seen through a gap: a cut (one or two may be broken beams reading +inf)
     step2 = np.diff(x) ** 2 + np.diff(y) ** 2
-    limit = cfg.gap_distance + cfg.gap_ratio * abs(scan.angle_increment) * np.maximum(r[:-1], r[1:])
-    cuts = np.flatnonzero(step2 > limit * limit) + 1
+    beams_apart = np.diff(idx)
+    limit = cfg.gap_distance + cfg.gap_ratio * abs(scan.angle_increment) * np.maximum(r[:-1], r[1:]) * beams_apart
+    raw = np.asarray(scan.ranges, dtype=float)
+    no_return = np.cumsum((raw == np.inf) | (raw > scan.range_max))
+    open_between = (no_return[idx[1:]] - no_return[idx[:-1]]) >= cfg.free_beams
+    cuts = np.flatnonzero((step2 > limit * limit) | open_between) + 1
     starts = np.concatenate(([0], cuts)).tolist()
     stops = np.concatenate((cuts, [len(x)])).tolist()
 

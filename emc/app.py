@@ -122,6 +122,11 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
     def on_tick(world_model: WorldModel) -> None:
         sim.observe_estimate(world_model.map_pose)
         progress.update(world_model)
+        if world_model.snapshots:
+            if out_dir is not None:
+                save_snapshots(world_model, Path(out_dir), visualization.render(
+                    world_model, None, bounds, config.viz, anchor))
+            world_model.snapshots.clear()
         if recorder is not None and world_model.time >= next_frame[0] - 1e-9:
             recorder.write(visualization.render(world_model, sim.truth(), bounds, config.viz, anchor))
             next_frame[0] += frame_period
@@ -141,6 +146,16 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
         end_png = Path(out_dir) / f"{challenge}_end.png"
         visualization.save_png(end_png, visualization.render(model, sim.truth(), bounds, config.viz, anchor))
     return Trial(report, model, result.error, end_png)
+
+
+def save_snapshots(model: WorldModel, out_dir: Path, frame) -> None:
+    """The proof of each cabinet visit: the scan and the pose estimate as JSON, and a PNG
+    of the local map on the global map as the robot saw it at that moment."""
+    from emc import visualization
+    for snap in model.snapshots:
+        stem = out_dir / f"cabinet_{snap['cabinet']}_t{snap['time']:.1f}"
+        stem.with_suffix(".json").write_text(json.dumps(snap) + "\n")
+        visualization.save_png(stem.with_suffix(".png"), frame[:, : frame.shape[1] // 2])
 
 
 def run(challenge: str, args: argparse.Namespace) -> int:

@@ -34,6 +34,14 @@ class RobotConfig:
 class PerceptorConfig:
     proximity_radius: float
     memory_spacing: float
+    fit_beam_stride: int
+    fit_retry_turn: float
+    min_fit_inliers: float
+    align_beam_stride: int
+    door_tolerance: float
+    door_min_share: float
+    door_bin: float
+    door_open_depth: float
 
 
 @dataclass(frozen=True)
@@ -89,13 +97,19 @@ class LocalizeConfig:
     coarse_angle_step: float
     min_clearance: float
     candidates: int
+    coarse_separation_distance: float
+    coarse_separation_angle: float
     separation_distance: float
     separation_angle: float
     unique_margin: float
     unique_inlier_margin: float
+    unique_ratio: float
     refine_iterations: int
     align_iterations: int
     reject_distance: float
+    reject_tight: float
+    back_face: float
+    open_clearance: float
     huber: float
     inlier_distance: float
     min_inliers: float
@@ -135,6 +149,16 @@ class EscapeConfig:
 
 
 @dataclass(frozen=True)
+class HospitalConfig:
+    max_fit_turns: int
+    fit_move_step: float
+    max_replans: int
+    visit_depth: float
+    pass_radius: float
+    block_reach: float
+
+
+@dataclass(frozen=True)
 class SimConfig:
     physics_dt: float
     max_acc_xy: float
@@ -156,6 +180,21 @@ class VizConfig:
 
 
 @dataclass(frozen=True)
+class RoadmapConfig:
+    clearance: float
+    door_clearance: float
+    door_side_distance: float
+    spread_spacing: float
+    thin_distance: float
+    max_link_length: float
+    cabinet_node_depth: float
+    gap_min_width: float
+    gap_max_width: float
+    gap_in_line_deg: float
+    gap_merge_distance: float
+
+
+@dataclass(frozen=True)
 class Config:
     loop: LoopConfig
     robot: RobotConfig
@@ -166,8 +205,10 @@ class Config:
     localize: LocalizeConfig
     drive: DriveConfig
     escape: EscapeConfig
+    hospital: HospitalConfig
     sim: SimConfig
     viz: VizConfig
+    roadmap: RoadmapConfig
 
 
 def _coerce(value: Any, kind: type, where: str) -> Any:

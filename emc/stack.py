@@ -7,12 +7,13 @@ from emc.drive.drive_controller import DriveController
 from emc.perceptor.perceptor import Perceptor
 from emc.planner.path_planner import PathPlanner
 from emc.tasks.escape import EscapeTaskManager
+from emc.tasks.hospital import HospitalTaskManager
 
 
 def build_blocks(challenge: str, config: Config) -> list:
+    perceptor = Perceptor(config)
     if challenge == "escape":
-        return [Perceptor(config), PathPlanner(config.escape), DriveController(config.drive, config.robot),
-                EscapeTaskManager(config.escape)]
-    # the hospital's planner and task manager arrive with their issue: until then the
-    # perceptor runs alone (init position, locate, close proximity) and the robot stands still
-    return [Perceptor(config)]
+        task = EscapeTaskManager(config.escape)
+    else:
+        task = HospitalTaskManager(config.hospital, fit_spot_changed=perceptor.forget_fit_spot)
+    return [perceptor, PathPlanner(config), DriveController(config.drive, config.robot), task]

@@ -64,7 +64,7 @@ def test_map_without_cabinets_is_refused_for_the_hospital(tmp_path, capsys):
     assert "cabinets" in capsys.readouterr().err
 
 
-def test_idle_run_ends_lost_by_timeout_with_a_full_report(tmp_path):
+def test_a_run_cut_short_ends_lost_by_timeout_with_a_full_report(tmp_path):
     world = short_world(tmp_path, HOSPITAL, seconds=1.5)
     report_path = tmp_path / "r.json"
     code = hospital.main(["0", "1", "3", "--world", str(world), "--report", str(report_path),
@@ -76,9 +76,10 @@ def test_idle_run_ends_lost_by_timeout_with_a_full_report(tmp_path):
     assert report["sim_time_s"] == pytest.approx(1.5)
     assert report["ticks"] == 30  # 20 Hz for 1.5 s
     assert report["requested"] == [0, 1, 3] and report["visited"] == []
-    assert report["collisions"] == 0 and report["distance_m"] == 0.0
-    assert report["max_standstill_s"] == pytest.approx(1.5)
-    assert report["localization"]["mean_pos_err_m"] is None  # the robot never fitted
+    assert report["collisions"] == 0 and report["distance_m"] > 0.3  # it fitted and set off
+    assert report["max_standstill_s"] < 1.0
+    loc = report["localization"]
+    assert loc["ticks"] >= 25 and loc["max_pos_err_m"] < 0.05  # fitted on the first scans
     assert (tmp_path / "out" / "hospital_end.png").stat().st_size > 0
 
 

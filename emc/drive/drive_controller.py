@@ -55,7 +55,10 @@ class DriveController:
         """The potential-field velocity towards a target given in the robot frame."""
         c = self.config
         velocity = pf.attraction(target_xy, c.max_speed, c.slow_radius if final else 0.0)
-        velocity = velocity + pf.repulsion(points, HALF_X, HALF_Y, c.repulsion_influence, c.repulsion_gain)
+        push = pf.repulsion(points, HALF_X, HALF_Y, c.repulsion_influence, c.repulsion_gain)
+        if final:  # a destination may lie close to something (a cabinet): fade the push out on arrival
+            push = push * min(1.0, float(np.hypot(*target_xy)) / c.slow_radius) ** 2
+        velocity = velocity + push
         velocity = pf.clip_per_axis(velocity, self.robot.max_vx, self.robot.max_vy)
         velocity = pf.guard_speed(velocity, points, HALF_X, HALF_Y, c.guard_margin, c.guard_deceleration, c.guard_latency)
         turn = pf.heading_rate(heading_error, c.heading_gain, self.robot.max_va)

@@ -81,44 +81,38 @@ def find_openings(walls: list[Wall], corners: list[Corner], robot_xy: np.ndarray
                   config: FeaturesConfig) -> list[Door]:
     """Doors and possible doors: free ends paired with free ends or with walls."""
     free = [c for c in corners if c.kind is not CornerKind.CONCAVE]
+    if not free:
+        return []
+    starts = np.array([w.start for w in walls])
+    ends = np.array([w.end for w in walls])
+    free_xy = np.array([c.position for c in free])
+    cos_in_line = math.cos(math.radians(config.in_line_deg))
     found: list[Door] = []
     for c in free:
-        wall_index, end = c.walls[0], c.ends[0]
-        if c.kind is CornerKind.CONVEX:
-            # the room wall is the one whose line the opening continues; try both
-            candidates = list(zip(c.walls, c.ends))
-        else:
-            candidates = [(wall_index, end)]
-        for wi, ei in candidates:
-            wall = walls[wi]
-            outward = wall.direction if ei == 1 else -wall.direction
-            for partner, kind in _partners(c, wi, free, walls):
-                gap = partner - c.position
-                width = float(np.hypot(*gap))
-                if not config.min_door_width <= width <= config.max_door_width:
-                    continue
-                if np.dot(gap / width, outward) < math.cos(math.radians(config.in_line_deg)):
-                    continue
-                evidence = f"{c.kind.value}+{kind}"
-                door = Door(c.position.copy(), partner.copy(), evidence == "convex+convex", evidence)
-                normal = np.array((-gap[1], gap[0])) / width
+        # partners: the other free ends not on c's walls, and the nearest inner point of every other wall
+        others = [k for k, o in enumerate(free) if o is not c and not set(o.walls) & set(c.walls)]
+        nearest, t = _closest_on_walls(c.position, starts, ends)
+        on_wall = [i for i in np.flatnonzero((t > 0.0) & (t < 1.0)) if i not in c.walls]
+        partners = np.concatenate((free_xy[others], nearest[on_wall])) if others or on_wall else np.empty((0, 2))
+        kinds = [free[k].kind.value for k in others] + ["wall"] * len(on_wall)
+        if not len(partners):
+            continue
+        gaps = partners - c.position
+        widths = np.hypot(gaps[:, 0], gaps[:, 1])
+        fits = (widths >= config.min_door_width) & (widths <= config.max_door_width)
+        # a convex corner joins two walls: the opening may continue either one's line
+        for wi, ei in (zip(c.walls, c.ends) if c.kind is CornerKind.CONVEX else [(c.walls[0], c.ends[0])]):
+            outward = walls[wi].direction if ei == 1 else -walls[wi].direction
+            in_line = fits & ((gaps @ outward) >= cos_in_line * np.maximum(widths, 1e-12))
+            for k in np.flatnonzero(in_line):
+                evidence = f"{c.kind.value}+{kinds[k]}"
+                door = Door(c.position.copy(), partners[k].copy(), evidence == "convex+convex", evidence)
+                normal = np.array((-gaps[k, 1], gaps[k, 0])) / widths[k]
                 if np.dot(normal, robot_xy - door.centre) > 0:
                     normal = -normal                       # out of the room: away from the robot
                 door.axis = normal
                 found.append(door)
     return _dedupe(found, config.door_match_distance)
-
-
-def _partners(c: Corner, wall_index: int, free: list[Corner], walls: list[Wall]):
-    for other in free:
-        if other is not c and not set(other.walls) & set(c.walls):
-            yield other.position, other.kind.value
-    starts = np.array([w.start for w in walls])
-    ends = np.array([w.end for w in walls])
-    nearest, t = _closest_on_walls(c.position, starts, ends)
-    for i in np.flatnonzero((t > 0.0) & (t < 1.0)):
-        if i not in c.walls:
-            yield nearest[i], "wall"
 
 
 def _dedupe(doors: list[Door], distance: float) -> list[Door]:

@@ -2,21 +2,30 @@
 
 Modes:
 - MODE_INIT: the first odometry reading becomes the zero pose (init position).
-- MODE_EXECUTE: locate (pose in the zero frame), close proximity, and every new scan:
-  scan (laser → walls), merge (into the local map), identify (corners, doors, exit).
+- MODE_EXECUTE: locate (pose in the zero frame), close proximity, and on every new scan:
+  scan (laser → walls), merge (into the local map), and then
+  - with no global map (escape): identify corners, doors and the exit;
+  - once fitted on the global map (hospital): align against it, and spot shut doorways.
   The proximity region also holds points of known walls behind the robot, where the
   laser is blind.
+- PC_MODE_FIT: as MODE_EXECUTE, and fit the robot on the global map from the scans
+  gathered so far (the robot turns meanwhile); STATE_DONE once the fit is good and unique.
 - MODE_IDLE, MODE_DISABLE: the world model is left as it is.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from emc.config import Config
+from emc.geometry import Pose, wrap_angle
+from emc.perceptor import localize
 from emc.perceptor.features import identify
+from emc.perceptor.hospital_map import seen_open, shut_doorways
 from emc.perceptor.locate import locate, odometry_pose
 from emc.perceptor.merge import is_confirmed, merge
-from emc.perceptor.proximity import close_proximity, remembered_walls
+from emc.perceptor.proximity import close_proximity, remembered_walls, scan_points
 from emc.perceptor.scan import fit_walls
 from emc.perceptor.types import LocalMap
 from emc.world_model import Mode, Status, WorldModel
@@ -25,6 +34,11 @@ from emc.world_model import Mode, Status, WorldModel
 class Perceptor:
     def __init__(self, config: Config):
         self.config = config
+        self._field: localize.DistanceField | None = None
+        self._fit_clouds: list[np.ndarray] = []   # zero-frame points of the scans seen while fitting
+        self._fit_heading: float | None = None    # heading at the last fit attempt
+        self.fit_time: float | None = None        # sim time of the first good fit
+        self.fit_attempts = 0
 
     def step(self, world: WorldModel) -> None:
         mode = world.perceptor_mode
@@ -37,19 +51,32 @@ class Perceptor:
             world.zero_pose = odometry_pose(world.odometry)
         if world.odometry_is_new:
             world.pose = locate(world.odometry, world.zero_pose)
+            if world.map_from_zero is not None:
+                world.map_pose = world.map_from_zero.compose(world.pose)
+        status = Status.STATE_DONE if mode == Mode.MODE_INIT else Status.STATE_BUSY
         if world.laser_is_new:
             world.proximity = close_proximity(world.laser, self.config.perceptor.proximity_radius)
-            if mode == Mode.MODE_EXECUTE:
+            if mode in (Mode.MODE_EXECUTE, Mode.PC_MODE_FIT):
                 self._map(world)
-        world.perceptor_status = Status.STATE_DONE if mode == Mode.MODE_INIT else Status.STATE_BUSY
+                if world.global_map is not None:
+                    if mode == Mode.PC_MODE_FIT and world.map_from_zero is None:
+                        self._fit(world)
+                    elif world.map_from_zero is not None:
+                        self._align(world)
+        if mode == Mode.PC_MODE_FIT:
+            status = Status.STATE_DONE if world.map_from_zero is not None else Status.STATE_BUSY
+        world.perceptor_status = status
 
+    # ------------------------------------------------------------------ local map
     def _map(self, world: WorldModel) -> None:
         scan = world.laser
         world.current_scan = fit_walls(scan, self.config.scan)
         local = world.local_map if world.local_map is not None else LocalMap()
         local = merge(local, world.current_scan, world.pose, world.time, self.config.merge)
-        world.local_map = identify(local, world.pose, scan.angles(), scan.ranges.astype(float), world.time,
-                                   self.config.features, world.rejected_doors)
+        if world.global_map is None:
+            local = identify(local, world.pose, scan.angles(), scan.ranges.astype(float), world.time,
+                             self.config.features, world.rejected_doors)
+        world.local_map = local
         confirmed = [w for w in local.walls if is_confirmed(w, self.config.merge)]
         if confirmed:
             to_robot = world.pose.inverse()
@@ -57,3 +84,55 @@ class Perceptor:
             behind = remembered_walls(segments.reshape(-1, 2, 2), scan, self.config.perceptor.proximity_radius,
                                       self.config.perceptor.memory_spacing)
             world.proximity = np.concatenate((world.proximity, behind))
+
+    # ------------------------------------------------------------------ global map
+    def _distance_field(self, world: WorldModel) -> localize.DistanceField:
+        if self._field is None:
+            c = self.config.localize
+            self._field = localize.build_distance_field(localize.map_segments(world.global_map),
+                                                        c.resolution, c.margin)
+        return self._field
+
+    def _fit(self, world: WorldModel) -> None:
+        """Fit on the first scan; while it is not unique, gather the scans of the turn and
+        try again every `fit_retry_turn` radians."""
+        c, p = self.config.localize, self.config.perceptor
+        points = scan_points(world.laser)[:: p.fit_beam_stride]
+        self._fit_clouds.append(world.pose.transform_points(points))
+        if self._fit_heading is not None and abs(float(wrap_angle(world.pose.a - self._fit_heading))) < p.fit_retry_turn:
+            return
+        self._fit_heading = world.pose.a
+        self.fit_attempts += 1
+        cloud = world.pose.inverse().transform_points(np.concatenate(self._fit_clouds))
+        field = self._distance_field(world)
+        result = localize.global_fit(cloud, field, world.global_map.start_area, c)
+        world.fit_score = result.score
+        if result.unique and result.inliers >= p.min_fit_inliers:
+            world.map_from_zero = result.pose.compose(world.pose.inverse())
+            world.map_pose = result.pose
+            self.fit_time = world.time
+            self._fit_clouds.clear()
+
+    def forget_fit_spot(self) -> None:
+        """Start gathering afresh (the robot moved to another spot of the start area)."""
+        self._fit_clouds.clear()
+        self._fit_heading = None
+
+    def _align(self, world: WorldModel) -> None:
+        c, p = self.config.localize, self.config.perceptor
+        points = scan_points(world.laser)[:: p.align_beam_stride]
+        predicted = world.map_from_zero.compose(world.pose)
+        pose, inliers, accepted = localize.align(points, self._distance_field(world), predicted, c)
+        if accepted:
+            world.map_from_zero = pose.compose(world.pose.inverse())
+            world.map_pose = pose
+        else:
+            world.map_pose = predicted
+        gmap = world.global_map
+        if len(gmap.doors):
+            doors = gmap.door_segments()
+            all_points = world.map_pose.transform_points(scan_points(world.laser))
+            shut = shut_doorways(all_points, doors, p.door_tolerance, p.door_min_share, p.door_bin)
+            opened = seen_open(all_points, world.map_pose, doors, world.laser.angles(),
+                               world.laser.ranges.astype(float), p.door_open_depth)
+            world.shut_doors = (world.shut_doors | shut) - (opened - shut)

@@ -1,12 +1,25 @@
 """The path planner block: turns the task manager's mode into the drive controller's next
 node (and the destination it leads to).
 
-Escape-room modes (the seed's "Drive_to_door" and "Drive_to_exit", plus our fallback):
+Targets are poses in the frame the robot knows itself in: the global map once fitted,
+else the zero frame (odometry).
+
+Both challenges:
 - PP_MODE_ROTATE: turn on the spot; STATE_DONE once `scan_turn` radians are turned.
-- PP_MODE_EXPLORE: drive to another spot of the room; STATE_DONE there.
+- PP_MODE_EXPLORE: drive to another spot (of the room, or of the start area); STATE_DONE there.
+Escape room (the seed's "Drive_to_door" and "Drive_to_exit"):
 - PP_MODE_DRIVE_TO_DOOR: line up on the axis of the best open door, without stopping;
   STATE_DONE when lined up, STATE_ERROR when the door turned out to be no door.
 - PP_MODE_DRIVE_TO_EXIT: along the corridor's axis until past the end of its walls.
+Hospital (the seed's roadmap):
+- PP_MODE_PLAN: Dijkstra over the nodes and open links to the current cabinet's node;
+  STATE_DONE with a path, STATE_ERROR when there is none.
+- PP_MODE_FOLLOW: drive the path node by node without stopping at them (the next node is
+  set on passing each one, the seed's PP_MODE_NEXTNODE), replanning at once when a shut
+  doorway cuts it; STATE_DONE at the cabinet facing it, STATE_ERROR when blocked.
+- PP_MODE_NEXTNODE: skip to the next node of the path.
+- PP_MODE_BREAKLINKS: break the link the robot could not pass (and every link crossing the
+  obstacle ahead); PP_MODE_RESETLINKS: open every broken link again.
 """
 from __future__ import annotations
 
@@ -14,20 +27,30 @@ import math
 
 import numpy as np
 
-from emc.config import EscapeConfig
+from emc.config import Config
 from emc.geometry import Pose, wrap_angle
 from emc.perceptor.types import Exit
 from emc.planner import escape as geo
+from emc.planner.graph import Graph
+from emc.planner.roadmap import build_roadmap, cabinet_visit_pose
 from emc.world_model import Mode, Status, WorldModel
 
 CARROT_LEAD = 0.6  # m ahead on the corridor axis
 ROTATE_LEAD = 1.0  # rad: the rotate target stays this far ahead, so the turn goes at full rate
 
 
+DIAGONAL = math.pi / 4  # travel at 45° to the heading: with per-axis caps, 0.71 m/s instead of 0.5
+
+
 class PathPlanner:
-    def __init__(self, escape: EscapeConfig):
-        self.escape = escape
+    def __init__(self, config: Config):
+        self.config = config
+        self.escape = config.escape
         self._mode: Mode | None = None
+        self.graph: Graph | None = None
+        self._route: list[int] = []              # node indices of the path being followed
+        self._index = 0                          # the next node's position in _route
+        self._from_node: int | None = None       # the node last passed (None: from the start spot)
         self._turned = 0.0
         self._last_heading: float | None = None
         self._explore: Pose | None = None
@@ -38,8 +61,14 @@ class PathPlanner:
         mode = world.planner_mode
         entered = mode != self._mode
         self._mode = mode
-        pose = world.pose
-        if mode == Mode.PP_MODE_ROTATE:
+        pose = world.map_pose if world.map_pose is not None else world.pose
+        if world.global_map is not None and self.graph is None:
+            self._build_graph(world)
+        if self.graph is not None:
+            self._break_shut_doors(world)
+        if mode in self._hospital_modes:
+            self._hospital_modes[mode](self, world, pose)
+        elif mode == Mode.PP_MODE_ROTATE:
             self._rotate(world, pose, entered)
         elif mode == Mode.PP_MODE_EXPLORE:
             self._explore_step(world, pose, entered)
@@ -52,6 +81,119 @@ class PathPlanner:
             world.destination = None
             world.path = []
             world.planner_status = Status.STATE_DONE
+
+    # ------------------------------------------------------------------ hospital modes
+    def _build_graph(self, world: WorldModel) -> None:
+        roadmap = build_roadmap(world.global_map, self.config.roadmap)
+        self.graph = Graph(roadmap, world.global_map.wall_segments(), self.config.roadmap.clearance)
+        world.roadmap = roadmap
+
+    def _break_shut_doors(self, world: WorldModel) -> None:
+        for door in world.shut_doors:
+            for link in self.graph.roadmap.door_links.get(door, []):
+                i, j = (int(v) for v in self.graph.roadmap.links[link])
+                self.graph.break_link(i, j)
+        world.broken_links = set(self.graph.broken)
+
+    def _plan(self, world: WorldModel, pose: Pose) -> None:
+        route = self._route_to_cabinet(world, pose)
+        if route is None:
+            world.path, world.next_node, world.destination = [], None, None
+            world.planner_status = Status.STATE_ERROR
+            return
+        self._route, self._index, self._from_node = route, 0, None
+        self._publish(world, pose)
+        world.planner_status = Status.STATE_DONE
+
+    def _route_to_cabinet(self, world: WorldModel, pose: Pose) -> list[int] | None:
+        if world.current_cabinet is None:
+            return None
+        goal = self.graph.roadmap.cabinet_nodes[world.current_cabinet]
+        return self.graph.plan(np.array((pose.x, pose.y)), goal)
+
+    def _uses_broken_link(self) -> bool:
+        route = ([self._from_node] if self._from_node is not None else []) + self._route[self._index:]
+        return any((min(a, b), max(a, b)) in self.graph.broken for a, b in zip(route, route[1:]))
+
+    def _follow(self, world: WorldModel, pose: Pose) -> None:
+        if not self._route:
+            world.planner_status = Status.STATE_ERROR
+            return
+        if self._uses_broken_link():  # a shut doorway was seen on the way: replan from here
+            route = self._route_to_cabinet(world, pose)
+            if route is None:
+                world.planner_status = Status.STATE_ERROR
+                return
+            self._route, self._index, self._from_node = route, 0, None
+        here = np.array((pose.x, pose.y))
+        last = len(self._route) - 1
+        while self._index < last and np.hypot(*(self.graph.roadmap.nodes[self._route[self._index]] - here)) \
+                < self.config.hospital.pass_radius:
+            self._from_node = self._route[self._index]
+            self._index += 1
+        self._publish(world, pose)
+        if world.drive_status == Status.STATE_ERROR:
+            world.planner_status = Status.STATE_ERROR
+        elif self._index == last and world.drive_status == Status.STATE_DONE and _same_spot(world.next_node, pose):
+            world.planner_status = Status.STATE_DONE
+        else:
+            world.planner_status = Status.STATE_BUSY
+
+    def _next_node(self, world: WorldModel, pose: Pose) -> None:
+        if self._route and self._index < len(self._route) - 1:
+            self._from_node = self._route[self._index]
+            self._index += 1
+        self._publish(world, pose)
+        world.planner_status = Status.STATE_DONE
+
+    def _publish(self, world: WorldModel, pose: Pose) -> None:
+        """The path as poses: each node headed so that the robot travels on its diagonal
+        towards it, the last one facing the cabinet."""
+        nodes = self.graph.roadmap.nodes
+        cabinet = world.current_cabinet
+        poses = []
+        previous = np.array((pose.x, pose.y))
+        for k, node in enumerate(self._route[self._index:], start=self._index):
+            xy = nodes[node]
+            if k == len(self._route) - 1 and cabinet is not None:
+                # stand in the visit square facing the front, far enough out to turn
+                xy, heading = cabinet_visit_pose(world.global_map, cabinet, self.config.hospital.visit_depth)
+            else:
+                heading = math.atan2(xy[1] - previous[1], xy[0] - previous[0]) - DIAGONAL
+            poses.append(Pose(float(xy[0]), float(xy[1]), float(wrap_angle(heading))))
+            previous = xy
+        world.path = poses
+        world.next_node = poses[0] if poses else None
+        world.destination = poses[-1] if poses else None
+
+    def _break_links(self, world: WorldModel, pose: Pose) -> None:
+        """The robot could not get past: break the link it was on, and any link through the
+        obstacle just ahead of it (the link to the next node when it came from the start spot)."""
+        if self._route:
+            target = self._route[self._index]
+            if self._from_node is not None:
+                self.graph.break_link(self._from_node, target)
+            here = np.array((pose.x, pose.y))
+            ahead = self.graph.roadmap.nodes[target] - here
+            reach = min(float(np.hypot(*ahead)), self.config.hospital.block_reach)
+            if reach > 1e-6:
+                self.graph.break_links_crossing(here, here + ahead / np.hypot(*ahead) * reach)
+        world.broken_links = set(self.graph.broken)
+        world.planner_status = Status.STATE_DONE
+
+    def _reset_links(self, world: WorldModel, pose: Pose) -> None:
+        self.graph.reset_links()
+        world.shut_doors = set()  # look again: a door seen shut may have been a person in it
+        world.broken_links = set()
+        world.planner_status = Status.STATE_DONE
+
+    _hospital_modes = {
+        Mode.PP_MODE_PLAN: _plan,
+        Mode.PP_MODE_FOLLOW: _follow,
+        Mode.PP_MODE_NEXTNODE: _next_node,
+        Mode.PP_MODE_BREAKLINKS: _break_links,
+        Mode.PP_MODE_RESETLINKS: _reset_links,
+    }
 
     # ------------------------------------------------------------------ escape modes
     def _rotate(self, world: WorldModel, pose: Pose, entered: bool) -> None:
@@ -67,7 +209,9 @@ class PathPlanner:
     def _explore_step(self, world: WorldModel, pose: Pose, entered: bool) -> None:
         if entered or self._explore is None:
             self._scans += 1
-            self._explore = geo.explore_target(world.local_map, pose, self.escape.explore_step, self._scans)
+            # in the hospital the robot only moves to another spot of the start area
+            step = self.config.hospital.fit_move_step if world.global_map is not None else self.escape.explore_step
+            self._explore = geo.explore_target(world.local_map, pose, step, self._scans)
         world.next_node = world.destination = self._explore
         world.path = [self._explore]
         reached = math.hypot(self._explore.x - pose.x, self._explore.y - pose.y) < self.escape.pass_radius
@@ -123,3 +267,7 @@ class PathPlanner:
             (exit_.open_end and along > exit_.length_seen + self.escape.past_end)
             or geo.beside_nothing(exit_, points, along, self.escape.past_end))
         world.planner_status = Status.STATE_DONE if past else Status.STATE_BUSY
+
+
+def _same_spot(target: Pose | None, pose: Pose, distance: float = 0.12) -> bool:
+    return target is not None and math.hypot(target.x - pose.x, target.y - pose.y) < distance

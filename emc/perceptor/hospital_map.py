@@ -1,0 +1,54 @@
+"""The perceptor's hospital work on the global map: fit (find the robot on it), align
+(keep it there against odometry drift) and spotting doorways of the map that are shut.
+
+Pure functions over the `localize` primitives; the perceptor block calls them."""
+from __future__ import annotations
+
+import numpy as np
+
+from emc.geometry import Pose
+
+
+def shut_doorways(points_map: np.ndarray, doors: np.ndarray, tolerance: float, min_share: float,
+                  spacing: float) -> set[int]:
+    """Doorways (segments (D, 2, 2), map frame) across which the laser sees a surface: laser
+    points within `tolerance` of the doorway's line cover at least `min_share` of its inner
+    part (the jambs excluded). A person in a doorway counts too, for as long as they stand there."""
+    shut: set[int] = set()
+    if len(points_map) == 0:
+        return shut
+    for d, (a, b) in enumerate(doors):
+        e = b - a
+        length = float(np.hypot(*e))
+        if length < 1e-6:
+            continue
+        u = e / length
+        rel = points_map - a
+        along = rel @ u
+        across = np.abs(rel[:, 0] * u[1] - rel[:, 1] * u[0])
+        inner = (along > 0.15 * length) & (along < 0.85 * length) & (across < tolerance)
+        if np.count_nonzero(inner) == 0:
+            continue
+        # covered share: how many `spacing`-wide bins of the inner part hold a point
+        bins = np.unique(np.floor(along[inner] / spacing).astype(int))
+        if len(bins) * spacing >= min_share * 0.7 * length:
+            shut.add(d)
+    return shut
+
+
+def seen_open(points_map: np.ndarray, robot: Pose, doors: np.ndarray, scan_angles: np.ndarray,
+              scan_ranges: np.ndarray, depth: float) -> set[int]:
+    """Doorways whose middle the laser looks through: the beam aimed at the doorway's
+    midpoint goes on at least `depth` past it."""
+    opened: set[int] = set()
+    inv = robot.inverse()
+    for d, (a, b) in enumerate(doors):
+        mid = inv.transform_points(((a + b) / 2.0)[None])[0]
+        distance = float(np.hypot(*mid))
+        bearing = float(np.arctan2(mid[1], mid[0]))
+        k = int(round((bearing - scan_angles[0]) / (scan_angles[1] - scan_angles[0])))
+        if 0 <= k < len(scan_ranges):
+            r = scan_ranges[k]
+            if (np.isinf(r) and r > 0) or (np.isfinite(r) and r > distance + depth):
+                opened.add(d)
+    return opened

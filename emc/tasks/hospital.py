@@ -1,0 +1,120 @@
+"""The hospital's task manager: the seed's five phases as a transition table.
+
+    phase       perceptor     planner              leaves when ...
+    INIT        init          idle                 the zero pose is set                  → FIT
+    FIT         fit           PP_MODE_ROTATE       a good, unique fit                    → PLAN
+                                                   a full turn without one               → FIT_MOVE (or ERROR)
+    FIT_MOVE    fit           PP_MODE_EXPLORE      another spot of the start area        → FIT
+    PLAN        execute       PP_MODE_PLAN         a path to the cabinet                 → FOLLOW
+                                                   no path                               → RESET (or ERROR)
+    FOLLOW      execute       PP_MODE_FOLLOW       at the cabinet, facing it             → CABINET
+                                                   blocked (a shut door, a box, a person)→ BREAK
+    BREAK       execute       PP_MODE_BREAKLINKS   the link is broken                    → PLAN
+    RESET       execute       PP_MODE_RESETLINKS   every link open again                 → PLAN
+    CABINET     execute       idle                 spoken, snapshot taken                → PLAN, or DONE
+    ERROR       idle          idle                 the last resort: stop, tell the operator
+
+The Relocate phase of the seed is PLAN, FOLLOW, BREAK and RESET together.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from emc.config import HospitalConfig
+from emc.tasks.table import Phase, TableTaskManager, Transition
+from emc.world_model import Mode, Status, WorldModel
+
+E, I = Mode.MODE_EXECUTE, Mode.MODE_IDLE
+
+
+class HospitalTaskManager(TableTaskManager):
+    def __init__(self, config: HospitalConfig, fit_spot_changed=None):
+        self.config = config
+        self.fit_turns = 0
+        self.replans = 0
+        self._fit_spot_changed = fit_spot_changed  # the perceptor starts gathering afresh
+        phases = [
+            Phase("INIT", Mode.MODE_INIT, I, I),
+            Phase("FIT", Mode.PC_MODE_FIT, Mode.PP_MODE_ROTATE, E),
+            Phase("FIT_MOVE", Mode.PC_MODE_FIT, Mode.PP_MODE_EXPLORE, E),
+            Phase("PLAN", E, Mode.PP_MODE_PLAN, I),
+            Phase("FOLLOW", E, Mode.PP_MODE_FOLLOW, E),
+            Phase("BREAK", E, Mode.PP_MODE_BREAKLINKS, I),
+            Phase("RESET", E, Mode.PP_MODE_RESETLINKS, I),
+            Phase("CABINET", E, I, I),
+            Phase("DONE", I, I, I, final="finished"),
+            Phase("ERROR", I, I, I, final="gave_up"),
+        ]
+        perceptor_done = lambda w: w.perceptor_status == Status.STATE_DONE  # noqa: E731
+        planner_done = lambda w: w.planner_status == Status.STATE_DONE  # noqa: E731
+        planner_error = lambda w: w.planner_status == Status.STATE_ERROR  # noqa: E731
+        transitions = [
+            Transition("INIT", perceptor_done, "FIT", "zero pose set", self.first_cabinet),
+            Transition("FIT", perceptor_done, "PLAN", "fitted on the map"),
+            Transition("FIT", lambda w: planner_done(w) and self.fit_turns + 1 >= config.max_fit_turns, "ERROR",
+                       "no unique fit from any spot of the start area"),
+            Transition("FIT", planner_done, "FIT_MOVE", "a full turn without a unique fit", self.count_fit_turn),
+            Transition("FIT_MOVE", perceptor_done, "PLAN", "fitted on the map"),
+            Transition("FIT_MOVE", lambda w: w.planner_status in (Status.STATE_DONE, Status.STATE_ERROR), "FIT",
+                       "at another spot", self.new_fit_spot),
+            Transition("PLAN", lambda w: planner_error(w) and self.replans >= config.max_replans, "ERROR",
+                       "no path to the cabinet, even with every link open"),
+            Transition("PLAN", planner_error, "RESET", "no path left: open the broken links", self.count_replan),
+            Transition("PLAN", planner_done, "FOLLOW", "path planned"),
+            Transition("FOLLOW", planner_done, "CABINET", "at the cabinet", self.cabinet_action),
+            Transition("FOLLOW", lambda w: planner_error(w) or w.drive_status == Status.STATE_ERROR, "BREAK",
+                       "blocked"),
+            Transition("BREAK", planner_done, "PLAN", "link broken"),
+            Transition("RESET", planner_done, "PLAN", "links reset"),
+            Transition("CABINET", lambda w: not w.cabinets_to_visit, "DONE", "every cabinet visited"),
+            Transition("CABINET", lambda w: True, "PLAN", "next cabinet", self.next_cabinet),
+        ]
+        super().__init__(phases, transitions, "INIT")
+
+    def enter(self, world: WorldModel, name: str, why: str) -> None:
+        super().enter(world, name, why)
+        if name == "ERROR":
+            world.message = f"{why}; {self.describe(world)}"
+
+    # ---------------------------------------------------------------- actions
+    def first_cabinet(self, world: WorldModel) -> None:
+        world.current_cabinet = world.cabinets_to_visit[0] if world.cabinets_to_visit else None
+
+    def next_cabinet(self, world: WorldModel) -> None:
+        self.replans = 0
+        world.current_cabinet = world.cabinets_to_visit[0]
+
+    def count_fit_turn(self, world: WorldModel) -> None:
+        self.fit_turns += 1
+
+    def count_replan(self, world: WorldModel) -> None:
+        self.replans += 1
+
+    def new_fit_spot(self, world: WorldModel) -> None:
+        if self._fit_spot_changed is not None:
+            self._fit_spot_changed()
+
+    def cabinet_action(self, world: WorldModel) -> None:
+        """Stand in the square facing the cabinet (the planner saw to that), say so, keep a proof."""
+        cabinet = world.current_cabinet
+        world.speech.append(f"I arrived at cabinet {cabinet}")
+        scan = world.laser
+        world.snapshots.append({
+            "cabinet": cabinet, "time": round(world.time, 3),
+            "pose": None if world.map_pose is None else [world.map_pose.x, world.map_pose.y, world.map_pose.a],
+            "laser": None if scan is None else {
+                "angle_min": scan.angle_min, "angle_increment": scan.angle_increment,
+                "range_min": scan.range_min, "range_max": scan.range_max, "timestamp": scan.timestamp,
+                "ranges": [None if not math.isfinite(r) else round(float(r), 4) for r in np.asarray(scan.ranges)]},
+        })
+        if world.cabinets_to_visit and world.cabinets_to_visit[0] == cabinet:
+            world.cabinets_to_visit.pop(0)
+
+    @staticmethod
+    def describe(world: WorldModel) -> str:
+        pose = world.map_pose
+        where = "not localised" if pose is None else f"at ({pose.x:.2f}, {pose.y:.2f}, {pose.a:+.2f})"
+        return (f"{where}, cabinet {world.current_cabinet}, still to visit {world.cabinets_to_visit}, "
+                f"broken links {sorted(world.broken_links)}, shut doors {sorted(world.shut_doors)}")

@@ -42,6 +42,9 @@ class PerceptorConfig:
     door_min_share: float
     door_bin: float
     door_open_depth: float
+    map_every: int
+    align_max_step: float
+    align_max_turn: float
 
 
 @dataclass(frozen=True)
@@ -113,6 +116,8 @@ class LocalizeConfig:
     huber: float
     inlier_distance: float
     min_inliers: float
+    verify_jump: float
+    verify_jump_angle: float
     max_jump: float
     max_jump_angle: float
 

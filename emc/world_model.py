@@ -76,6 +76,7 @@ class WorldModel:
     map_pose: Pose | None = None              # current pose on the global map; None until the first fit
     map_from_zero: Pose | None = None         # the zero frame on the global map (the fit, kept aligned)
     fit_score: float | None = None
+    fit_time: float | None = None             # when the first fit on the global map succeeded
     rejected_doors: list[np.ndarray] = field(default_factory=list)  # openings found to be no door (zero frame)
 
     shut_doors: set[int] = field(default_factory=set)  # doorways of the global map the laser saw shut

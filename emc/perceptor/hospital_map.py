@@ -52,3 +52,16 @@ def seen_open(points_map: np.ndarray, robot: Pose, doors: np.ndarray, scan_angle
             if (np.isinf(r) and r > 0) or (np.isfinite(r) and r > distance + depth):
                 opened.add(d)
     return opened
+
+
+def off_doorways(points_map: np.ndarray, doors: np.ndarray, tolerance: float) -> np.ndarray:
+    """A mask of the points farther than `tolerance` from every doorway line: a shut door
+    often continues a wall exactly, and its points would slide the estimate along that
+    wall. Whatever stands in a doorway does not belong to the map."""
+    keep = np.ones(len(points_map), dtype=bool)
+    for a, b in doors:
+        ab = b - a
+        t = np.clip(((points_map - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+        near = np.hypot(*(points_map - (a + t[:, None] * ab)).T) < tolerance
+        keep &= ~near
+    return keep

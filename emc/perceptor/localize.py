@@ -280,17 +280,35 @@ def refine(points: np.ndarray, field: DistanceField, initial: Pose, config: Loca
     return Pose(float(x), float(y), float(wrap_angle(a))), share, rms
 
 
+def _plausible(pose: Pose, predicted: Pose, config: LocalizeConfig) -> bool:
+    return (math.hypot(pose.x - predicted.x, pose.y - predicted.y) <= config.max_jump
+            and abs(float(wrap_angle(pose.a - predicted.a))) <= config.max_jump_angle)
+
+
 def align(points: np.ndarray, field: DistanceField, predicted: Pose,
           config: LocalizeConfig) -> tuple[Pose, float, bool]:
-    """One tick of tracking: `refine` from the odometry-predicted pose with
-    `align_iterations` steps. Returns (pose, inlier share, accepted); when not accepted
-    (fewer inliers than `min_inliers`, or a correction beyond `max_jump` / `max_jump_angle`)
-    the pose is the prediction, so one bad scan never throws the estimate off."""
+    """One tick of tracking from the odometry-predicted pose. Returns (pose, inlier share,
+    accepted).
+
+    `refine` from the prediction with `align_iterations` steps; accepted when at least
+    `min_inliers` of the points are on the map and the correction is small (within
+    `verify_jump` and `verify_jump_angle`: a tick's odometry error at full speed is a few
+    mm and below a degree). Otherwise (an odometry jump, a scan mostly of clutter) a larger
+    correction may be a wrong local minimum, so every plausible correction is searched:
+    the exhaustive search of `global_fit` over positions within `max_jump` and headings
+    within `max_jump_angle` of the prediction, taken only if it is unique there. If it is
+    not, the pose is the prediction: one bad scan never throws the estimate off."""
     pose, share, _ = refine(points, field, predicted, config, config.align_iterations)
-    jump = math.hypot(pose.x - predicted.x, pose.y - predicted.y)
-    turn = abs(float(wrap_angle(pose.a - predicted.a)))
-    accepted = share >= config.min_inliers and jump <= config.max_jump and turn <= config.max_jump_angle
-    return (pose if accepted else predicted), share, accepted
+    if (share >= config.min_inliers and math.hypot(pose.x - predicted.x, pose.y - predicted.y) <= config.verify_jump
+            and abs(float(wrap_angle(pose.a - predicted.a))) <= config.verify_jump_angle):
+        return pose, share, True
+    r = config.max_jump
+    window = np.array([[predicted.x - r, predicted.y - r], [predicted.x + r, predicted.y - r],
+                       [predicted.x + r, predicted.y + r], [predicted.x - r, predicted.y + r]])
+    fit = _fit(points, field, window, config, headings=(predicted.a, config.max_jump_angle))
+    if fit.unique and _plausible(fit.pose, predicted, config):
+        return fit.pose, fit.inliers, True
+    return predicted, share, False
 
 
 # ---------------------------------------------------------------------------------------------
@@ -411,10 +429,11 @@ def _different(pose: np.ndarray, others: np.ndarray, distance: float, angle: flo
 
 
 def _coarse_candidates(points: np.ndarray, field: DistanceField, area: np.ndarray | None,
-                       config: LocalizeConfig) -> tuple[np.ndarray, np.ndarray]:
+                       config: LocalizeConfig, headings: tuple[float, float] | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
     """The exhaustive search: poses (K, 3) that are local minima of the mean truncated
     distance over a grid of positions and headings, well separated, best first; and their
-    scores (K,)."""
+    scores (K,). headings: (centre, half width) to search only those, else all round."""
     res = field.resolution
     step = max(1, int(round(config.coarse_resolution / res)))
     cell = step * res
@@ -456,8 +475,13 @@ def _coarse_candidates(points: np.ndarray, field: DistanceField, area: np.ndarra
     padded = np.full((hc + 2 * pad, wc + 2 * pad), np.float32(trunc), dtype=np.float32)
     padded[pad:pad + hc, pad:pad + wc] = coarse
 
-    n_theta = max(1, int(round(2 * math.pi / config.coarse_angle_step)))
-    thetas = -math.pi + 2 * math.pi * np.arange(n_theta) / n_theta
+    if headings is None:
+        n_theta = max(1, int(round(2 * math.pi / config.coarse_angle_step)))
+        thetas = -math.pi + 2 * math.pi * np.arange(n_theta) / n_theta
+    else:
+        half = int(math.ceil(headings[1] / config.coarse_angle_step))
+        thetas = headings[0] + config.coarse_angle_step * np.arange(-half, half + 1)
+        n_theta = len(thetas)
     scores = np.empty((n_theta, hr, wr_), dtype=np.float32)
     cos_t, sin_t = np.cos(thetas), np.sin(thetas)
     offx = np.rint((cos_t[:, None] * points[:, 0] - sin_t[:, None] * points[:, 1]) / cell).astype(np.intp)
@@ -482,7 +506,8 @@ def _coarse_candidates(points: np.ndarray, field: DistanceField, area: np.ndarra
     scores[:, ~mask] = np.inf
 
     # local minima over (heading, y, x), heading wrapping round
-    low = ndimage.minimum_filter(scores, size=3, mode=("wrap", "nearest", "nearest"))
+    low = ndimage.minimum_filter(scores, size=3, mode=("wrap" if headings is None else "nearest", "nearest",
+                                                       "nearest"))
     ti, ri, ci = np.nonzero((scores <= low) & np.isfinite(scores))
     values = scores[ti, ri, ci]
     order = np.argsort(values, kind="stable")
@@ -532,23 +557,9 @@ def _candidate_score(points: np.ndarray, field: DistanceField, pose: Pose,
     return float(cost.mean()), float(inlier.mean())
 
 
-def global_fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None,
-               config: LocalizeConfig) -> FitResult:
-    """Where on the map the robot is, from laser points alone (heading unknown).
-
-    points: (N, 2) in the current robot frame (one scan, or several accumulated while
-    turning); area: polygon (k, 2) the robot is known to be in (the start area), or None
-    for anywhere inside the map. Coarse-to-fine: an exhaustive search of `fit_points`
-    points over positions every `coarse_resolution` and headings every `coarse_angle_step`,
-    the best `candidates` well-separated local minima refined with `score_points` points,
-    the best of those polished with all of them.
-
-    `unique` is True when the best pose has at least `min_inliers` inliers and every
-    clearly different candidate (> separation_distance or > separation_angle away) scores
-    worse by more than `unique_margin` or has fewer inliers by more than
-    `unique_inlier_margin`. A symmetric room, or a corridor seen only as two parallel
-    walls, is therefore reported as not unique rather than guessed.
-    """
+def _fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None, config: LocalizeConfig,
+         headings: tuple[float, float] | None = None) -> FitResult:
+    """global_fit, optionally over a window of headings only (see `_coarse_candidates`)."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     none = FitResult(Pose(), math.inf, 0.0, False, None, math.inf)
@@ -556,7 +567,7 @@ def global_fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None
         return none
     coarse_pts = _spread(pts, config.fit_points)
     score_pts = _spread(pts, config.score_points)
-    poses, _ = _coarse_candidates(coarse_pts, field, area, config)
+    poses, _ = _coarse_candidates(coarse_pts, field, area, config, headings)
     if len(poses) == 0:
         return none
 
@@ -595,3 +606,23 @@ def global_fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None
     return FitResult(pose=final, score=score, inliers=inl, unique=bool(unique),
                      runner_up=None if runner is None else runner[2],
                      runner_up_score=math.inf if runner is None else runner[0])
+
+def global_fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None,
+               config: LocalizeConfig) -> FitResult:
+    """Where on the map the robot is, from laser points alone (heading unknown).
+
+    points: (N, 2) in the current robot frame (one scan, or several accumulated while
+    turning); area: polygon (k, 2) the robot is known to be in (the start area), or None
+    for anywhere inside the map. Coarse-to-fine: an exhaustive search of `fit_points`
+    points over positions every `coarse_resolution` and headings every `coarse_angle_step`,
+    the best `candidates` well-separated local minima refined with `score_points` points,
+    the best of those polished with all of them.
+
+    `unique` is True when the best pose has at least `min_inliers` inliers and every
+    clearly different candidate (> separation_distance or > separation_angle away) scores
+    worse by more than `unique_margin` or has fewer inliers by more than
+    `unique_inlier_margin`. A symmetric room, or a corridor seen only as two parallel
+    walls, is therefore reported as not unique rather than guessed.
+    """
+    return _fit(points, field, area, config)
+

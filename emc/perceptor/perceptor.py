@@ -22,7 +22,7 @@ from emc.config import Config
 from emc.geometry import Pose, wrap_angle
 from emc.perceptor import localize
 from emc.perceptor.features import identify
-from emc.perceptor.hospital_map import seen_open, shut_doorways
+from emc.perceptor.hospital_map import off_doorways, seen_open, shut_doorways
 from emc.perceptor.locate import locate, odometry_pose
 from emc.perceptor.merge import is_confirmed, merge
 from emc.perceptor.proximity import close_proximity, remembered_walls, scan_points
@@ -37,8 +37,9 @@ class Perceptor:
         self._field: localize.DistanceField | None = None
         self._fit_clouds: list[np.ndarray] = []   # zero-frame points of the scans seen while fitting
         self._fit_heading: float | None = None    # heading at the last fit attempt
-        self.fit_time: float | None = None        # sim time of the first good fit
         self.fit_attempts = 0
+        self._scans = 0
+        self._map_walls: np.ndarray | None = None  # the global map's walls and cabinets (S, 2, 2)
 
     def step(self, world: WorldModel) -> None:
         mode = world.perceptor_mode
@@ -57,7 +58,11 @@ class Perceptor:
         if world.laser_is_new:
             world.proximity = close_proximity(world.laser, self.config.perceptor.proximity_radius)
             if mode in (Mode.MODE_EXECUTE, Mode.PC_MODE_FIT):
-                self._map(world)
+                self._scans += 1
+                # on the global map the local map only shows what the robot sees: every few scans do
+                if world.map_from_zero is None or self._scans % self.config.perceptor.map_every == 0:
+                    self._map(world)
+                self._remember_behind(world)
                 if world.global_map is not None:
                     if mode == Mode.PC_MODE_FIT and world.map_from_zero is None:
                         self._fit(world)
@@ -77,13 +82,25 @@ class Perceptor:
             local = identify(local, world.pose, scan.angles(), scan.ranges.astype(float), world.time,
                              self.config.features, world.rejected_doors)
         world.local_map = local
-        confirmed = [w for w in local.walls if is_confirmed(w, self.config.merge)]
-        if confirmed:
-            to_robot = world.pose.inverse()
-            segments = to_robot.transform_points(np.array([[w.start, w.end] for w in confirmed]).reshape(-1, 2))
-            behind = remembered_walls(segments.reshape(-1, 2, 2), scan, self.config.perceptor.proximity_radius,
-                                      self.config.perceptor.memory_spacing)
-            world.proximity = np.concatenate((world.proximity, behind))
+
+    def _remember_behind(self, world: WorldModel) -> None:
+        """Known walls in the laser's blind sector join the proximity region: the global
+        map's once fitted, else the confirmed walls of the local map."""
+        if world.map_from_zero is not None:
+            if self._map_walls is None:
+                self._map_walls = localize.map_segments(world.global_map)
+            segments, to_robot = self._map_walls, world.map_pose.inverse()
+        elif world.local_map is not None:
+            confirmed = [w for w in world.local_map.walls if is_confirmed(w, self.config.merge)]
+            if not confirmed:
+                return
+            segments, to_robot = np.array([[w.start, w.end] for w in confirmed]), world.pose.inverse()
+        else:
+            return
+        robot_frame = to_robot.transform_points(segments.reshape(-1, 2)).reshape(-1, 2, 2)
+        behind = remembered_walls(robot_frame, world.laser, self.config.perceptor.proximity_radius,
+                                  self.config.perceptor.memory_spacing)
+        world.proximity = np.concatenate((world.proximity, behind))
 
     # ------------------------------------------------------------------ global map
     def _distance_field(self, world: WorldModel) -> localize.DistanceField:
@@ -110,7 +127,7 @@ class Perceptor:
         if result.unique and result.inliers >= p.min_fit_inliers:
             world.map_from_zero = result.pose.compose(world.pose.inverse())
             world.map_pose = result.pose
-            self.fit_time = world.time
+            world.fit_time = world.time
             self._fit_clouds.clear()
 
     def forget_fit_spot(self) -> None:
@@ -122,8 +139,19 @@ class Perceptor:
         c, p = self.config.localize, self.config.perceptor
         points = scan_points(world.laser)[:: p.align_beam_stride]
         predicted = world.map_from_zero.compose(world.pose)
+        doors = world.global_map.door_segments()
+        if len(doors):
+            points = points[off_doorways(predicted.transform_points(points), doors, p.door_tolerance)]
         pose, inliers, accepted = localize.align(points, self._distance_field(world), predicted, c)
         if accepted:
+            # odometry drifts by millimetres per tick: a larger correction is followed only a
+            # step at a time, so that a scan the map explains badly (a person right in front,
+            # a shut door that continues a wall) cannot drag the estimate away
+            step = pose.relative_to(predicted)
+            shift = math.hypot(step.x, step.y)
+            scale = min(1.0, p.align_max_step / shift) if shift > 0 else 1.0
+            turn = max(-p.align_max_turn, min(p.align_max_turn, step.a))
+            pose = predicted.compose(Pose(step.x * scale, step.y * scale, turn))
             world.map_from_zero = pose.compose(world.pose.inverse())
             world.map_pose = pose
         else:

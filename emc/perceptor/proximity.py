@@ -31,11 +31,19 @@ def remembered_walls(walls_robot: np.ndarray, scan: LaserData, radius: float, sp
     if len(walls_robot) == 0:
         return np.empty((0, 2))
     a, b = walls_robot[:, 0], walls_robot[:, 1]
-    lengths = np.hypot(*(b - a).T)
+    # only walls that come within the radius matter (distance from the robot, the origin)
+    ab = b - a
+    t = np.clip(-np.einsum("ij,ij->i", a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0.0, 1.0)
+    close = np.hypot(*(a + t[:, None] * ab).T) <= radius
+    a, b, ab = a[close], b[close], ab[close]
+    if len(a) == 0:
+        return np.empty((0, 2))
+    lengths = np.hypot(ab[:, 0], ab[:, 1])
     counts = np.maximum(2, np.ceil(lengths / spacing).astype(int) + 1)
-    t = np.concatenate([np.linspace(0.0, 1.0, n) for n in counts])
-    owner = np.repeat(np.arange(len(walls_robot)), counts)
-    points = a[owner] + t[:, None] * (b - a)[owner]
+    owner = np.repeat(np.arange(len(a)), counts)
+    first = np.repeat(np.cumsum(counts) - counts, counts)
+    t = (np.arange(counts.sum()) - first) / (counts[owner] - 1)
+    points = a[owner] + t[:, None] * ab[owner]
     near = np.hypot(points[:, 0], points[:, 1]) <= radius
     bearing = np.arctan2(points[:, 1], points[:, 0])
     unseen = (bearing < scan.angle_min) | (bearing > scan.angle_min + scan.angle_increment * (len(scan.ranges) - 1))

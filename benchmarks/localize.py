@@ -176,6 +176,23 @@ def first_scan_points(config: Config, start: Pose, seed: int = 0, **scenario) ->
     return scan_points(sim.read_laser_data()), sim.true_pose()
 
 
+def _print_fit(label: str, seconds: float, target: str, fit, truth: Pose) -> None:
+    pos = math.hypot(fit.pose.x - truth.x, fit.pose.y - truth.y)
+    heading = abs(float(wrap_angle(fit.pose.a - truth.a)))
+    print(f"{label:<36} median {seconds * 1000:7.1f} ms  (target {target}); error {pos * 100:.2f} cm / "
+          f"{math.degrees(heading):.2f} deg, unique {fit.unique}, score {fit.score:.4f} vs runner-up "
+          f"{fit.runner_up_score:.4f}")
+
+
+def _print_track(label: str, track: Track) -> None:
+    s = track.summary()
+    print(f"  {label}: {s['ticks']} ticks, position mean {s['mean_pos_m'] * 100:.2f} cm max "
+          f"{s['max_pos_m'] * 100:.2f} cm, heading mean {math.degrees(s['mean_heading_rad']):.3f} deg max "
+          f"{math.degrees(s['max_heading_rad']):.3f} deg, accepted {s['accepted_share'] * 100:.0f} %, "
+          f"top speed {s['max_speed']:.2f} m/s, top turn {s['max_turn_rate']:.2f} rad/s"
+          + ("" if track.finished and track.reason is None else f"  [ended: {track.reason}]"))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=20, help="timed calls of each global fit")
@@ -188,28 +205,32 @@ def main() -> None:
     print(f"distance field {field.distance.shape[1]} x {field.distance.shape[0]} cells at "
           f"{field.resolution * 100:g} cm: built in {(time.perf_counter() - t0) * 1000:.1f} ms")
 
-    start_pts, _ = first_scan_points(config, Pose(5.1, 2.4, 2.5))
-    hall_pts, _ = first_scan_points(config, Pose(3.6, 2.0, 1.2))
+    start_pts, start_truth = first_scan_points(config, Pose(5.1, 2.4, 2.5))
+    hall_pts, hall_truth = first_scan_points(config, Pose(3.6, 1.5, 1.57))
+    global_fit(hall_pts, field, None, cfg)  # the field's regions are cached on first use
     fit_start = _median(lambda: global_fit(start_pts, field, area, cfg), args.repeats)
     fit_whole = _median(lambda: global_fit(hall_pts, field, None, cfg), max(5, args.repeats // 4))
-    print(f"global_fit, start area (1 x 1 m):  median {fit_start * 1000:7.1f} ms  (target <= 300 ms)")
-    print(f"global_fit, whole map:             median {fit_whole * 1000:7.1f} ms  (target <= 3 s)")
+    _print_fit("global_fit, start area (1 x 1 m):", fit_start, "<= 300 ms",
+               global_fit(start_pts, field, area, cfg), start_truth)
+    _print_fit("global_fit, whole map (hallway):", fit_whole, "<= 3 s",
+               global_fit(hall_pts, field, None, cfg), hall_truth)
 
-    rows = []
-    for seed in range(args.seeds):
-        track = track_drive(config, seed, field, odometry={"drift": 0.01})
-        rows.append((seed, track))
-    align_all = [s for _, t in rows for s in t.align_seconds]
-    print(f"align per tick:                    median {statistics.median(align_all) * 1000:7.3f} ms  "
+    tracks = [track_drive(config, seed, field, odometry={"drift": 0.01}) for seed in range(args.seeds)]
+    align_all = [s for t in tracks for s in t.align_seconds]
+    print(f"align per tick (1000 beams):         median {statistics.median(align_all) * 1000:7.3f} ms  "
           f"(max {max(align_all) * 1000:.2f} ms over {len(align_all)} ticks)")
+    off = Pose(start_truth.x + 0.2, start_truth.y - 0.15, start_truth.a + 0.1)
+    recover = _median(lambda: align(start_pts, field, off, cfg), args.repeats)
+    print(f"align after an odometry jump:        median {recover * 1000:7.3f} ms  "
+          f"(0.25 m / 5.7 deg off: a large correction is verified by searching every plausible one)")
     print("full-speed drive, drift 0.01 (bounds: mean <= 3 cm / 1 deg, max <= 8 cm / 3 deg):")
-    for seed, track in rows:
-        s = track.summary()
-        print(f"  seed {seed}: {s['ticks']} ticks, position mean {s['mean_pos_m'] * 100:.2f} cm max "
-              f"{s['max_pos_m'] * 100:.2f} cm, heading mean {math.degrees(s['mean_heading_rad']):.2f} deg max "
-              f"{math.degrees(s['max_heading_rad']):.2f} deg, accepted {s['accepted_share'] * 100:.0f} %, "
-              f"top speed {s['max_speed']:.2f} m/s, top turn {s['max_turn_rate']:.2f} rad/s"
-              + ("" if track.finished and track.reason is None else f"  [ended: {track.reason}]"))
+    for seed, track in enumerate(tracks):
+        _print_track(f"seed {seed}", track)
+    for label, faults in (("10 % invalid beams", {"laser_invalid": 0.1}),
+                          ("odometry jump at 4 s", {"odometry_jump": [{"t": 4.0, "dx": 0.2, "dy": -0.15, "da": 0.1}]}),
+                          ("odometry jump at 9.5 s", {"odometry_jump": [{"t": 9.5, "dx": 0.2, "dy": -0.15,
+                                                                          "da": 0.1}]})):
+        _print_track(f"seed 0, {label}", track_drive(config, 0, field, odometry={"drift": 0.01}, faults=faults))
 
 
 if __name__ == "__main__":

@@ -45,6 +45,9 @@ class PerceptorConfig:
     map_every: int
     align_max_step: float
     align_max_turn: float
+    memory_time: float
+    memory_reach: float
+    memory_stride: int
 
 
 @dataclass(frozen=True)
@@ -90,14 +93,16 @@ class FeaturesConfig:
 
 @dataclass(frozen=True)
 class LocalizeConfig:
+    """emc.perceptor.localize: the map's distance field, global_fit, refine and align."""
     resolution: float
     margin: float
-    truncate: float
-    see_through: float
+    open_clearance: float
     fit_points: int
     score_points: int
     coarse_resolution: float
     coarse_angle_step: float
+    truncate: float
+    see_through: float
     min_clearance: float
     candidates: int
     coarse_separation_distance: float
@@ -111,9 +116,8 @@ class LocalizeConfig:
     align_iterations: int
     reject_distance: float
     reject_tight: float
-    back_face: float
-    open_clearance: float
     huber: float
+    back_face: float
     inlier_distance: float
     min_inliers: float
     verify_jump: float
@@ -133,6 +137,8 @@ class DriveConfig:
     guard_latency: float
     heading_gain: float
     turn_lookahead: float
+    blind_margin: float
+    blind_speed: float
     arrive_distance: float
     arrive_heading: float
     blocked_time: float
@@ -161,6 +167,7 @@ class HospitalConfig:
     visit_depth: float
     pass_radius: float
     block_reach: float
+    give_way_step: float
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,8 @@
 """People who walk a path to its end and back, for ever, at a constant speed."""
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 
@@ -17,12 +19,17 @@ class Walker:
         self.cumulative = np.concatenate(([0.0], np.cumsum(self.lengths)))
         self.total = float(self.cumulative[-1])
         self.s = 0.0  # distance walked, modulo a full round trip
+        # plain floats for the per-step lookups: numpy's overhead dominates on 2-vectors
+        self._starts = [tuple(p) for p in self.path[:-1].tolist()]
+        self._dirs = [tuple(d) for d in (seg / self.lengths[:, None]).tolist()] if len(seg) else []
+        self._cum = self.cumulative.tolist()
 
     def _point_at(self, d: float) -> tuple[np.ndarray, np.ndarray]:
         """Position and unit walking direction at distance d along the path (0..total)."""
-        i = int(np.clip(np.searchsorted(self.cumulative, d, side="right") - 1, 0, len(self.lengths) - 1))
-        direction = (self.path[i + 1] - self.path[i]) / self.lengths[i]
-        return self.path[i] + direction * (d - self.cumulative[i]), direction
+        i = min(max(bisect.bisect_right(self._cum, d) - 1, 0), len(self._dirs) - 1)
+        (x, y), (dx, dy) = self._starts[i], self._dirs[i]
+        along = d - self._cum[i]
+        return np.array((x + dx * along, y + dy * along)), np.array((dx, dy))
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """Where the person is and which way they walk (zero vector for a person standing)."""

@@ -236,8 +236,8 @@ class Simulator:
             self._publish_sensors()
 
     def _drive_robot(self, dt: float) -> None:
-        limits = np.array((self.config.sim.max_acc_xy, self.config.sim.max_acc_xy, self.config.sim.max_acc_a)) * dt
-        self.velocity = self.velocity + np.clip(np.array(self.command) - self.velocity, -limits, limits)
+        limits = (self.config.sim.max_acc_xy * dt, self.config.sim.max_acc_xy * dt, self.config.sim.max_acc_a * dt)
+        self.velocity = np.array([v + max(-lim, min(lim, c - v)) for v, c, lim in zip(self.velocity, self.command, limits)])
         c, s = math.cos(self.robot_body.angle), math.sin(self.robot_body.angle)
         vx, vy, va = self.velocity
         self.robot_body.velocity = (c * vx - s * vy, s * vx + c * vy)
@@ -245,15 +245,16 @@ class Simulator:
 
     def _move_people(self, dt: float) -> None:
         pause = self.config.sim.person_pause_distance
-        robot_xy = np.array(self.robot_body.position)
+        rx, ry = self.robot_body.position
         for person, walker, body in zip(self.scenario.people, self.walkers, self.people_bodies):
             position, direction = walker.state()
-            gap = self.robot_shape.point_query(tuple(position)).distance - person.radius
-            ahead = float(np.dot(robot_xy - position, direction)) > 0.0
-            if not (gap < pause and ahead):
+            ahead = (rx - position[0]) * direction[0] + (ry - position[1]) * direction[1] > 0.0
+            if not (ahead and self.robot_shape.point_query((position[0], position[1])).distance
+                    - person.radius < pause):
                 walker.advance(person.speed * dt)
             target, _ = walker.state()
-            body.velocity = tuple((target - np.array(body.position)) / dt)
+            bx, by = body.position
+            body.velocity = ((target[0] - bx) / dt, (target[1] - by) / dt)
 
     def _judge(self) -> None:
         if self.space.shape_query(self.robot_shape):

@@ -48,11 +48,15 @@ class DriveController:
             world.command = ZERO_TWIST
             world.drive_status = Status.STATE_ERROR
             return
-        world.command = self.command(np.array((rel.x, rel.y)), heading_error, world.proximity, final)
+        scan = world.laser
+        fov = None if scan is None else (scan.angle_min, scan.angle_min + scan.angle_increment * (len(scan.ranges) - 1))
+        world.command = self.command(np.array((rel.x, rel.y)), heading_error, world.proximity, final, fov)
         world.drive_status = Status.STATE_BUSY
 
-    def command(self, target_xy: np.ndarray, heading_error: float, points: np.ndarray, final: bool) -> Twist:
-        """The potential-field velocity towards a target given in the robot frame."""
+    def command(self, target_xy: np.ndarray, heading_error: float, points: np.ndarray, final: bool,
+                fov: tuple[float, float] | None = None) -> Twist:
+        """The potential-field velocity towards a target given in the robot frame; `fov` is the
+        laser's field of view (angle_min, angle_max)."""
         c = self.config
         velocity = pf.attraction(target_xy, c.max_speed, c.slow_radius if final else 0.0)
         push = pf.repulsion(points, HALF_X, HALF_Y, c.repulsion_influence, c.repulsion_gain)
@@ -60,8 +64,18 @@ class DriveController:
             push = push * min(1.0, float(np.hypot(*target_xy)) / c.slow_radius) ** 2
         velocity = velocity + push
         velocity = pf.clip_per_axis(velocity, self.robot.max_vx, self.robot.max_vy)
-        velocity = pf.guard_speed(velocity, points, HALF_X, HALF_Y, c.guard_margin, c.guard_deceleration, c.guard_latency)
         turn = pf.heading_rate(heading_error, c.heading_gain, self.robot.max_va)
+        if fov is not None and np.hypot(*velocity) > 1e-3:
+            # the laser cannot see where the robot would go: go slowly there, on memory alone,
+            # and turn (rather than towards the target heading) until it can see its way
+            bearing = math.atan2(velocity[1], velocity[0])
+            lo, hi = fov[0] + c.blind_margin, fov[1] - c.blind_margin
+            if not lo <= bearing <= hi:
+                speed = float(np.hypot(*velocity))
+                if speed > c.blind_speed:
+                    velocity = velocity * (c.blind_speed / speed)
+                turn = pf.heading_rate(bearing - min(max(bearing, lo), hi), c.heading_gain, self.robot.max_va)
+        velocity = pf.guard_speed(velocity, points, HALF_X, HALF_Y, c.guard_margin, c.guard_deceleration, c.guard_latency)
         if not pf.rotation_is_clear(points, turn * c.turn_lookahead, HALF_X + c.guard_margin, HALF_Y + c.guard_margin):
             turn = 0.0  # a corner would swing into something: drive on, turn later
         return Twist(float(velocity[0]), float(velocity[1]), turn)

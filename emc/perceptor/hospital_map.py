@@ -15,24 +15,20 @@ def shut_doorways(points_map: np.ndarray, doors: np.ndarray, tolerance: float, m
     points within `tolerance` of the doorway's line cover at least `min_share` of its inner
     part (the jambs excluded). A person in a doorway counts too, for as long as they stand there."""
     shut: set[int] = set()
-    if len(points_map) == 0:
+    if len(points_map) == 0 or len(doors) == 0:
         return shut
-    for d, (a, b) in enumerate(doors):
-        e = b - a
-        length = float(np.hypot(*e))
-        if length < 1e-6:
-            continue
-        u = e / length
-        rel = points_map - a
-        along = rel @ u
-        across = np.abs(rel[:, 0] * u[1] - rel[:, 1] * u[0])
-        inner = (along > 0.15 * length) & (along < 0.85 * length) & (across < tolerance)
-        if np.count_nonzero(inner) == 0:
-            continue
+    a, e = doors[:, 0], doors[:, 1] - doors[:, 0]                     # (D, 2)
+    length = np.hypot(e[:, 0], e[:, 1])
+    u = e / np.maximum(length, 1e-12)[:, None]
+    rel = points_map[None, :, :] - a[:, None, :]                       # (D, N, 2)
+    along = rel[..., 0] * u[:, None, 0] + rel[..., 1] * u[:, None, 1]
+    across = np.abs(rel[..., 0] * u[:, None, 1] - rel[..., 1] * u[:, None, 0])
+    inner = (along > 0.15 * length[:, None]) & (along < 0.85 * length[:, None]) & (across < tolerance)
+    for d in np.flatnonzero(inner.any(axis=1)):
         # covered share: how many `spacing`-wide bins of the inner part hold a point
-        bins = np.unique(np.floor(along[inner] / spacing).astype(int))
-        if len(bins) * spacing >= min_share * 0.7 * length:
-            shut.add(d)
+        bins = np.unique(np.floor(along[d, inner[d]] / spacing).astype(int))
+        if len(bins) * spacing >= min_share * 0.7 * length[d]:
+            shut.add(int(d))
     return shut
 
 

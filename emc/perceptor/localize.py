@@ -6,20 +6,26 @@ each other. Both needed walls extracted first: the first fit failed until the ro
 turned far enough to see enough walls, and the alignment only held while the robot drove
 slowly. Here both work on the raw laser points against a distance field of the map:
 
-- `build_distance_field`: the distance from every grid cell to the nearest wall or cabinet
+- `build_distance_field`: the distance from every grid node to the nearest wall or cabinet
   edge (rasterised, `cv2.distanceTransform`, exact within a band around the walls).
 - `global_fit`: an exhaustive search over position and heading (every 5 cm and 2 degrees of
   the area where the robot may be) scoring the mean *truncated* distance of ~120 points, so
-  boxes and people cost a constant instead of dragging the answer; the best well-separated
-  candidates are refined, and the answer is `unique` only if no clearly different pose
-  scores nearly as well (a symmetric room is reported as ambiguous, never guessed).
+  boxes and people cost a constant instead of dragging the answer; the best local minima
+  are refined and compared, a point the map says cannot be seen from a pose (its beam
+  crosses a wall first) counting against that pose. The answer is `unique` only if no
+  clearly different pose scores nearly as well: a symmetric room is reported as
+  ambiguous, never guessed.
 - `refine`: robust Gauss-Newton (Levenberg-Marquardt damped) on the distance field; points
   far from the map at the estimate (clutter, people, shut doors) get no weight, Huber
-  weights for the rest.
-- `align`: per tick, `refine` from the odometry prediction with a few iterations; a result
-  with too few inliers or an implausibly large correction is not accepted.
+  weights the rest, and a point on the far face of a thick wall (which its beam could not
+  reach) is matched to the near face.
+- `align`: per tick, `refine` from the odometry prediction with a few iterations; a large
+  correction is checked by searching every plausible one, and a result with too few
+  inliers, an implausible correction or an ambiguous search keeps the prediction.
 
 Everything is a pure function of numpy arrays and `Pose`; the perceptor owns the state.
+The field caches, per DistanceField object, which of its nodes are wall material and
+which are inside the map (`_regions`).
 """
 from __future__ import annotations
 
@@ -62,23 +68,23 @@ class DistanceField:
         u = (pts[:, 0] - self.origin[0]) / self.resolution
         v = (pts[:, 1] - self.origin[1]) / self.resolution
         with np.errstate(invalid="ignore"):
-            j0 = np.floor(u)
-            i0 = np.floor(v)
-            inside = (j0 >= 0) & (j0 < w - 1) & (i0 >= 0) & (i0 < h - 1)
-        j0 = np.where(inside, j0, 0).astype(np.intp)
-        i0 = np.where(inside, i0, 0).astype(np.intp)
-        fu = np.where(inside, u - j0, 0.0)
-        fv = np.where(inside, v - i0, 0.0)
+            inside = (u >= 0.0) & (u < w - 1) & (v >= 0.0) & (v < h - 1)
+        j0 = np.clip(np.nan_to_num(u), 0, w - 2).astype(np.intp)
+        i0 = np.clip(np.nan_to_num(v), 0, h - 2).astype(np.intp)
+        fu = u - j0
+        fv = v - i0
         flat = self.distance.ravel()
         k = i0 * w + j0
         d00, d01, d10, d11 = flat[k], flat[k + 1], flat[k + w], flat[k + w + 1]
         top = d00 + fu * (d01 - d00)      # along x at row i0
         bottom = d10 + fu * (d11 - d10)   # along x at row i0 + 1
+        grad = np.empty((len(pts), 2))
+        grad[:, 0] = ((1.0 - fv) * (d01 - d00) + fv * (d11 - d10)) / self.resolution
+        grad[:, 1] = (bottom - top) / self.resolution
         dist = top + fv * (bottom - top)
-        gx = ((1.0 - fv) * (d01 - d00) + fv * (d11 - d10)) / self.resolution
-        gy = (bottom - top) / self.resolution
-        dist = np.where(inside, dist, OUTSIDE)
-        grad = np.column_stack((np.where(inside, gx, 0.0), np.where(inside, gy, 0.0)))
+        if not inside.all():
+            dist[~inside] = OUTSIDE
+            grad[~inside] = 0.0
         return dist, grad
 
     def lookup(self, points: np.ndarray) -> np.ndarray:
@@ -88,11 +94,6 @@ class DistanceField:
     def gradient(self, points: np.ndarray) -> np.ndarray:
         """(N, 2) d distance / d (x, y) of the bilinear interpolant (zero outside the grid)."""
         return self._sample(points)[1]
-
-    def node_xy(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        """Map coordinates (N, 2) of grid nodes."""
-        return np.column_stack((self.origin[0] + np.asarray(cols) * self.resolution,
-                                self.origin[1] + np.asarray(rows) * self.resolution))
 
 
 def _segment_distance(px: np.ndarray, py: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -161,6 +162,62 @@ def map_segments(gmap) -> np.ndarray:
     return np.concatenate(parts).astype(float)
 
 
+_REGIONS: "weakref.WeakKeyDictionary[DistanceField, tuple[float, np.ndarray, np.ndarray]]" = \
+    weakref.WeakKeyDictionary()
+
+
+def _regions(field: DistanceField, open_clearance: float) -> tuple[np.ndarray, np.ndarray]:
+    """(material, inside), (H, W) bool each, computed once per field.
+
+    The nodes off the walls fall into 4-connected regions (rasterised walls are 8-connected
+    lines, which 4-connected regions cannot cross). An enclosed region no point of which is
+    `open_clearance` from its walls is material, the inside of a thick wall or a cabinet,
+    where no beam can go. `inside`: the other enclosed regions, where the robot may be. If
+    there are any, the walls form a closed outline and all outside it (connected to the
+    grid's border) is material too; if not (an outline with a gap), the robot may be at any
+    open node and only the enclosed thin regions are material."""
+    cached = _REGIONS.get(field)
+    if cached is not None and cached[0] == open_clearance:
+        return cached[1], cached[2]
+    off = field.distance > 0.6 * field.resolution
+    labels, count = ndimage.label(off)
+    border = np.unique(np.concatenate((labels[0], labels[-1], labels[:, 0], labels[:, -1])))
+    widest = np.zeros(count + 1)
+    if count:
+        widest[1:] = ndimage.maximum(field.distance, labels, np.arange(1, count + 1))
+    kind_material = widest < open_clearance
+    kind_material[0] = False
+    kind_material[border] = False
+    kind_inside = ~kind_material
+    kind_inside[0] = False
+    kind_inside[border] = False
+    if kind_inside.any():  # a closed outline: no beam from inside ever gets out
+        kind_material[border] = True
+        kind_material[0] = False
+    material = kind_material[labels]
+    inside = kind_inside[labels]
+    if not inside.any():
+        inside = off & ~material
+    material.setflags(write=False)
+    inside.setflags(write=False)
+    _REGIONS[field] = (open_clearance, material, inside)
+    return material, inside
+
+
+def _cells(field: DistanceField, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flat index of the nearest grid node of each point (N, 2), and whether it is on the grid."""
+    h, w = field.distance.shape
+    j = np.rint((points[:, 0] - field.origin[0]) / field.resolution)
+    i = np.rint((points[:, 1] - field.origin[1]) / field.resolution)
+    ok = (i >= 0) & (i < h) & (j >= 0) & (j < w)
+    return np.where(ok, i * w + j, 0).astype(np.intp), ok
+
+
+def _in_mask(field: DistanceField, mask: np.ndarray, points: np.ndarray) -> np.ndarray:
+    flat, ok = _cells(field, points)
+    return ok & mask.ravel()[flat]
+
+
 # ---------------------------------------------------------------------------------------------
 # Refine and align
 # ---------------------------------------------------------------------------------------------
@@ -184,8 +241,12 @@ def _residuals(q: np.ndarray, dirs: np.ndarray, field: DistanceField, material: 
     d, g = field._sample(q)
     if not material.any():
         return d, g
+    # Inside the material with the nearest face behind (the beam's way back), that face is
+    # the entry face and the distance to it is the residual as it is. Suspect: inside with
+    # the nearest face ahead, or in the open with material just behind along the beam.
     inside = _in_mask(field, material, q)
-    back = inside | _in_mask(field, material, q - config.back_face * dirs)
+    ahead = inside & (np.einsum("ij,ij->i", dirs, g) < 0.0)
+    back = ahead | (~inside & _in_mask(field, material, q - config.back_face * dirs))
     if not back.any():
         return d, g
     idx = np.nonzero(back)[0]
@@ -275,7 +336,7 @@ def refine(points: np.ndarray, field: DistanceField, initial: Pose, config: Loca
     dirs = np.column_stack((c * unit[:, 0] - s * unit[:, 1], s * unit[:, 0] + c * unit[:, 1]))
     size = np.abs(_residuals(q, dirs, field, material, config)[0])
     inlier = size < config.inlier_distance
-    share = float(inlier.sum()) / len(points)
+    share = float(inlier.mean())
     rms = float(np.sqrt(np.mean(size[inlier] ** 2))) if inlier.any() else math.inf
     return Pose(float(x), float(y), float(wrap_angle(a))), share, rms
 
@@ -317,6 +378,9 @@ def align(points: np.ndarray, field: DistanceField, predicted: Pose,
 
 @dataclass(frozen=True)
 class FitResult:
+    """What `global_fit` found. Scores and inliers are over `score_points` of the points;
+    a point the map says cannot be seen from the pose (see `see_through`) costs the full
+    `truncate` and is no inlier."""
     pose: Pose                 # the best robot pose on the map
     score: float               # mean truncated distance of the points (m; lower is better)
     inliers: float             # share of points within inlier_distance of the map
@@ -351,62 +415,6 @@ def _near_polygon(px: np.ndarray, py: np.ndarray, poly: np.ndarray, tolerance: f
     for a, b in zip(poly, np.roll(poly, -1, axis=0)):
         near |= _segment_distance(px, py, a, b) <= tolerance
     return near
-
-
-_REGIONS: "weakref.WeakKeyDictionary[DistanceField, tuple[float, np.ndarray, np.ndarray]]" = \
-    weakref.WeakKeyDictionary()
-
-
-def _regions(field: DistanceField, open_clearance: float) -> tuple[np.ndarray, np.ndarray]:
-    """(material, inside), (H, W) bool each, computed once per field.
-
-    The nodes off the walls fall into 4-connected regions (rasterised walls are 8-connected
-    lines, which 4-connected regions cannot cross). An enclosed region no point of which is
-    `open_clearance` from its walls is material, the inside of a thick wall or a cabinet,
-    where no beam can go. `inside`: the other enclosed regions, where the robot may be. If
-    there are any, the walls form a closed outline and all outside it (connected to the
-    grid's border) is material too; if not (an outline with a gap), the robot may be at any
-    open node and only the enclosed thin regions are material."""
-    cached = _REGIONS.get(field)
-    if cached is not None and cached[0] == open_clearance:
-        return cached[1], cached[2]
-    off = field.distance > 0.6 * field.resolution
-    labels, count = ndimage.label(off)
-    border = np.unique(np.concatenate((labels[0], labels[-1], labels[:, 0], labels[:, -1])))
-    widest = np.zeros(count + 1)
-    if count:
-        widest[1:] = ndimage.maximum(field.distance, labels, np.arange(1, count + 1))
-    kind_material = widest < open_clearance
-    kind_material[0] = False
-    kind_material[border] = False
-    kind_inside = ~kind_material
-    kind_inside[0] = False
-    kind_inside[border] = False
-    if kind_inside.any():  # a closed outline: no beam from inside ever gets out
-        kind_material[border] = True
-        kind_material[0] = False
-    material = kind_material[labels]
-    inside = kind_inside[labels]
-    if not inside.any():
-        inside = off & ~material
-    material.setflags(write=False)
-    inside.setflags(write=False)
-    _REGIONS[field] = (open_clearance, material, inside)
-    return material, inside
-
-
-def _cells(field: DistanceField, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Flat index of the nearest grid node of each point (N, 2), and whether it is on the grid."""
-    h, w = field.distance.shape
-    j = np.rint((points[:, 0] - field.origin[0]) / field.resolution)
-    i = np.rint((points[:, 1] - field.origin[1]) / field.resolution)
-    ok = (i >= 0) & (i < h) & (j >= 0) & (j < w)
-    return np.where(ok, i * w + j, 0).astype(np.intp), ok
-
-
-def _in_mask(field: DistanceField, mask: np.ndarray, points: np.ndarray) -> np.ndarray:
-    flat, ok = _cells(field, points)
-    return ok & mask.ravel()[flat]
 
 
 def _allowed(xy: np.ndarray, field: DistanceField, area: np.ndarray | None, config: LocalizeConfig) -> np.ndarray:
@@ -607,22 +615,30 @@ def _fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None, conf
                      runner_up=None if runner is None else runner[2],
                      runner_up_score=math.inf if runner is None else runner[0])
 
+
 def global_fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None,
                config: LocalizeConfig) -> FitResult:
     """Where on the map the robot is, from laser points alone (heading unknown).
 
     points: (N, 2) in the current robot frame (one scan, or several accumulated while
-    turning); area: polygon (k, 2) the robot is known to be in (the start area), or None
-    for anywhere inside the map. Coarse-to-fine: an exhaustive search of `fit_points`
-    points over positions every `coarse_resolution` and headings every `coarse_angle_step`,
-    the best `candidates` well-separated local minima refined with `score_points` points,
-    the best of those polished with all of them.
+    turning: those carry the odometry's drift, so polish the answer with `refine` on the
+    latest scan); area: polygon (k, 2) the robot is known to be in (the start area), or
+    None for anywhere inside the map (the open space its walls enclose).
 
-    `unique` is True when the best pose has at least `min_inliers` inliers and every
-    clearly different candidate (> separation_distance or > separation_angle away) scores
-    worse by more than `unique_margin` or has fewer inliers by more than
-    `unique_inlier_margin`. A symmetric room, or a corridor seen only as two parallel
-    walls, is therefore reported as not unique rather than guessed.
+    Coarse to fine: `fit_points` points spread over the bearings are scored at every
+    position `coarse_resolution` apart (clear of the walls by `min_clearance`) and every
+    heading `coarse_angle_step` apart; the best `candidates` local minima (at least
+    `coarse_separation_*` apart) are refined with `score_points` points and compared by
+    their mean truncated distance, a point seen through a wall costing the full
+    `truncate`; the best is polished with all the points.
+
+    `unique` is True when the best has at least `min_inliers` inliers and the best clearly
+    different candidate (> separation_distance or > separation_angle away) scores worse by
+    more than unique_margin + unique_ratio * score, or has fewer inliers by more than
+    unique_inlier_margin + unique_ratio * (1 - inliers): what the best leaves unexplained
+    (boxes, people, shut doors) may hide the evidence against another pose. A symmetric
+    room, or a corridor seen only as two parallel walls, is reported as not unique rather
+    than guessed.
     """
     return _fit(points, field, area, config)
 

@@ -15,6 +15,7 @@ Modes:
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 
@@ -39,6 +40,8 @@ class Perceptor:
         self._fit_heading: float | None = None    # heading at the last fit attempt
         self.fit_attempts = 0
         self._scans = 0
+        self._points = np.empty((0, 2))          # this scan's valid beams, robot frame
+        self._recent: deque[tuple[float, np.ndarray]] = deque()  # (time, zero-frame points) of recent scans
         self._map_walls: np.ndarray | None = None  # the global map's walls and cabinets (S, 2, 2)
 
     def step(self, world: WorldModel) -> None:
@@ -56,7 +59,8 @@ class Perceptor:
                 world.map_pose = world.map_from_zero.compose(world.pose)
         status = Status.STATE_DONE if mode == Mode.MODE_INIT else Status.STATE_BUSY
         if world.laser_is_new:
-            world.proximity = close_proximity(world.laser, self.config.perceptor.proximity_radius)
+            self._points = scan_points(world.laser)  # once per scan: every step below uses them
+            world.proximity = close_proximity(self._points, self.config.perceptor.proximity_radius)
             if mode in (Mode.MODE_EXECUTE, Mode.PC_MODE_FIT):
                 self._scans += 1
                 # on the global map the local map only shows what the robot sees: every few scans do
@@ -83,9 +87,27 @@ class Perceptor:
                              self.config.features, world.rejected_doors)
         world.local_map = local
 
+    def _recent_behind(self, world: WorldModel) -> np.ndarray:
+        """Points seen in the last `memory_time` seconds (kept in the zero frame) that are now
+        near the robot and in the laser's blind sector: a box, a shut door or a person that
+        the robot turned its back on is still there."""
+        p = self.config.perceptor
+        near = self._points[np.hypot(self._points[:, 0], self._points[:, 1]) < p.proximity_radius + p.memory_reach]
+        self._recent.append((world.time, world.pose.transform_points(near[:: p.memory_stride])))
+        while self._recent and world.time - self._recent[0][0] > p.memory_time:
+            self._recent.popleft()
+        points = world.pose.inverse().transform_points(np.concatenate([pts for _, pts in self._recent]))
+        scan = world.laser
+        bearing = np.arctan2(points[:, 1], points[:, 0])
+        fov_end = scan.angle_min + scan.angle_increment * (len(scan.ranges) - 1)
+        unseen = (bearing < scan.angle_min) | (bearing > fov_end)
+        return points[unseen & (np.hypot(points[:, 0], points[:, 1]) <= p.proximity_radius)]
+
     def _remember_behind(self, world: WorldModel) -> None:
         """Known walls in the laser's blind sector join the proximity region: the global
-        map's once fitted, else the confirmed walls of the local map."""
+        map's once fitted, else the confirmed walls of the local map; and so do the points
+        seen a moment ago that are now behind the robot."""
+        world.proximity = np.concatenate((world.proximity, self._recent_behind(world)))
         if world.map_from_zero is not None:
             if self._map_walls is None:
                 self._map_walls = localize.map_segments(world.global_map)
@@ -114,7 +136,7 @@ class Perceptor:
         """Fit on the first scan; while it is not unique, gather the scans of the turn and
         try again every `fit_retry_turn` radians."""
         c, p = self.config.localize, self.config.perceptor
-        points = scan_points(world.laser)[:: p.fit_beam_stride]
+        points = self._points[:: p.fit_beam_stride]
         self._fit_clouds.append(world.pose.transform_points(points))
         if self._fit_heading is not None and abs(float(wrap_angle(world.pose.a - self._fit_heading))) < p.fit_retry_turn:
             return
@@ -137,7 +159,7 @@ class Perceptor:
 
     def _align(self, world: WorldModel) -> None:
         c, p = self.config.localize, self.config.perceptor
-        points = scan_points(world.laser)[:: p.align_beam_stride]
+        points = self._points[:: p.align_beam_stride]
         predicted = world.map_from_zero.compose(world.pose)
         doors = world.global_map.door_segments()
         if len(doors):
@@ -159,7 +181,7 @@ class Perceptor:
         gmap = world.global_map
         if len(gmap.doors):
             doors = gmap.door_segments()
-            all_points = world.map_pose.transform_points(scan_points(world.laser))
+            all_points = world.map_pose.transform_points(self._points)
             shut = shut_doorways(all_points, doors, p.door_tolerance, p.door_min_share, p.door_bin)
             opened = seen_open(all_points, world.map_pose, doors, world.laser.angles(),
                                world.laser.ranges.astype(float), p.door_open_depth)

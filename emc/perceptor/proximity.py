@@ -19,8 +19,8 @@ def scan_points(scan: LaserData) -> np.ndarray:
     return np.column_stack((r * np.cos(a), r * np.sin(a)))
 
 
-def close_proximity(scan: LaserData, radius: float) -> np.ndarray:
-    points = scan_points(scan)
+def close_proximity(points: np.ndarray, radius: float) -> np.ndarray:
+    """The scan points (robot frame, from `scan_points`) within `radius` of the robot."""
     return points[np.hypot(points[:, 0], points[:, 1]) <= radius]
 
 

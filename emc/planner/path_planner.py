@@ -28,6 +28,7 @@ import math
 import numpy as np
 
 from emc.config import Config
+from emc.drive.potential_field import free_distance
 from emc.geometry import Pose, wrap_angle
 from emc.perceptor.types import Exit
 from emc.planner import escape as geo
@@ -51,6 +52,7 @@ class PathPlanner:
         self._route: list[int] = []              # node indices of the path being followed
         self._index = 0                          # the next node's position in _route
         self._from_node: int | None = None       # the node last passed (None: from the start spot)
+        self._resets = 0                         # resets in a row without reaching a cabinet
         self._turned = 0.0
         self._last_heading: float | None = None
         self._explore: Pose | None = None
@@ -134,10 +136,18 @@ class PathPlanner:
         self._publish(world, pose)
         if world.drive_status == Status.STATE_ERROR:
             world.planner_status = Status.STATE_ERROR
-        elif self._index == last and world.drive_status == Status.STATE_DONE and _same_spot(world.next_node, pose):
+        elif self._index == last and self._arrived(world.next_node, pose):
             world.planner_status = Status.STATE_DONE
+            self._resets = 0
         else:
             world.planner_status = Status.STATE_BUSY
+
+    def _arrived(self, target: Pose | None, pose: Pose) -> bool:
+        """At the final pose, by the drive controller's own tolerances (its status may still
+        be the one of the phase before)."""
+        drive = self.config.drive
+        return target is not None and math.hypot(target.x - pose.x, target.y - pose.y) < drive.arrive_distance \
+            and abs(float(wrap_angle(target.a - pose.a))) < drive.arrive_heading
 
     def _next_node(self, world: WorldModel, pose: Pose) -> None:
         if self._route and self._index < len(self._route) - 1:
@@ -168,10 +178,14 @@ class PathPlanner:
 
     def _break_links(self, world: WorldModel, pose: Pose) -> None:
         """The robot could not get past: break the link it was on, and any link through the
-        obstacle just ahead of it (the link to the next node when it came from the start spot)."""
+        obstacle just ahead of it (the link to the next node when it came from the start spot).
+        STATE_ERROR when nothing new could be broken: the way is blocked by something that
+        moves (a person waiting for the robot), and the robot should give way instead."""
+        before = set(self.graph.broken)
         if self._route:
             target = self._route[self._index]
-            if self._from_node is not None:
+            if self._from_node is not None and (min(self._from_node, target), max(self._from_node, target)) \
+                    not in self.graph.broken:
                 self.graph.break_link(self._from_node, target)
             here = np.array((pose.x, pose.y))
             ahead = self.graph.roadmap.nodes[target] - here
@@ -179,13 +193,45 @@ class PathPlanner:
             if reach > 1e-6:
                 self.graph.break_links_crossing(here, here + ahead / np.hypot(*ahead) * reach)
         world.broken_links = set(self.graph.broken)
-        world.planner_status = Status.STATE_DONE
+        world.planner_status = Status.STATE_DONE if self.graph.broken != before else Status.STATE_ERROR
 
     def _reset_links(self, world: WorldModel, pose: Pose) -> None:
+        """Open every broken link again, but the doorways seen shut; the second reset in a
+        row forgets those too (a person standing in a doorway looks like a shut door)."""
+        self._resets += 1
         self.graph.reset_links()
-        world.shut_doors = set()  # look again: a door seen shut may have been a person in it
-        world.broken_links = set()
+        if self._resets >= 2:
+            world.shut_doors = set()
+            self._resets = 0
+        self._break_shut_doors(world)
         world.planner_status = Status.STATE_DONE
+
+    def _give_way(self, world: WorldModel, pose: Pose, entered: bool) -> None:
+        """Step aside, across the way the robot was going, to the side with more room: a
+        person who waits for the robot to clear their way can then walk on."""
+        if entered or self._explore is None:
+            here = np.array((pose.x, pose.y))
+            ahead = (np.array((world.next_node.x, world.next_node.y)) - here) if world.next_node is not None \
+                else np.array((math.cos(pose.a), math.sin(pose.a)))
+            ahead = ahead / max(float(np.hypot(*ahead)), 1e-9)
+            side = np.array((-ahead[1], ahead[0]))
+            to_robot = pose.inverse()
+            room = []
+            for sign in (1.0, -1.0):
+                d = to_robot.transform_points((here + sign * side)[None])[0]
+                d = d / max(float(np.hypot(*d)), 1e-9)
+                room.append(geo_free(world.proximity, d))
+            sign = 1.0 if room[0] >= room[1] else -1.0
+            step = min(self.config.hospital.give_way_step, max(room) - 0.05)
+            target = here + sign * side * max(step, 0.0) - ahead * 0.1
+            self._explore = Pose(float(target[0]), float(target[1]), pose.a)
+        world.next_node = world.destination = self._explore
+        world.path = [self._explore]
+        reached = math.hypot(self._explore.x - pose.x, self._explore.y - pose.y) < 0.1
+        if reached or (world.drive_status == Status.STATE_ERROR and not entered):
+            world.planner_status = Status.STATE_DONE
+        else:
+            world.planner_status = Status.STATE_BUSY
 
     _hospital_modes = {
         Mode.PP_MODE_PLAN: _plan,
@@ -207,6 +253,9 @@ class PathPlanner:
         world.planner_status = Status.STATE_DONE if self._turned >= self.escape.scan_turn else Status.STATE_BUSY
 
     def _explore_step(self, world: WorldModel, pose: Pose, entered: bool) -> None:
+        if world.map_pose is not None:  # on the map: explore means giving way
+            self._give_way(world, pose, entered)
+            return
         if entered or self._explore is None:
             self._scans += 1
             # in the hospital the robot only moves to another spot of the start area
@@ -269,5 +318,7 @@ class PathPlanner:
         world.planner_status = Status.STATE_DONE if past else Status.STATE_BUSY
 
 
-def _same_spot(target: Pose | None, pose: Pose, distance: float = 0.12) -> bool:
-    return target is not None and math.hypot(target.x - pose.x, target.y - pose.y) < distance
+def geo_free(points: np.ndarray, direction: np.ndarray) -> float:
+    """How far the footprint (with a 3 cm margin) may translate along a unit direction
+    (robot frame) before it meets one of the points, capped at 1 m."""
+    return min(1.0, free_distance(points, direction, 0.13, 0.23))

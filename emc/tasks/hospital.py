@@ -10,6 +10,8 @@
     FOLLOW      execute       PP_MODE_FOLLOW       at the cabinet, facing it             → CABINET
                                                    blocked (a shut door, a box, a person)→ BREAK
     BREAK       execute       PP_MODE_BREAKLINKS   the link is broken                    → PLAN
+                                                   nothing new to break (a person waits) → GIVE_WAY
+    GIVE_WAY    execute       PP_MODE_EXPLORE      stepped aside                         → PLAN
     RESET       execute       PP_MODE_RESETLINKS   every link open again                 → PLAN
     CABINET     execute       idle                 spoken, snapshot taken                → PLAN, or DONE
     ERROR       idle          idle                 the last resort: stop, tell the operator
@@ -43,6 +45,7 @@ class HospitalTaskManager(TableTaskManager):
             Phase("FOLLOW", E, Mode.PP_MODE_FOLLOW, E),
             Phase("BREAK", E, Mode.PP_MODE_BREAKLINKS, I),
             Phase("RESET", E, Mode.PP_MODE_RESETLINKS, I),
+            Phase("GIVE_WAY", E, Mode.PP_MODE_EXPLORE, E),
             Phase("CABINET", E, I, I),
             Phase("DONE", I, I, I, final="finished"),
             Phase("ERROR", I, I, I, final="gave_up"),
@@ -62,11 +65,14 @@ class HospitalTaskManager(TableTaskManager):
             Transition("PLAN", lambda w: planner_error(w) and self.replans >= config.max_replans, "ERROR",
                        "no path to the cabinet, even with every link open"),
             Transition("PLAN", planner_error, "RESET", "no path left: open the broken links", self.count_replan),
-            Transition("PLAN", planner_done, "FOLLOW", "path planned"),
+            Transition("PLAN", planner_done, "FOLLOW", "path planned", self.plan_found),
             Transition("FOLLOW", planner_done, "CABINET", "at the cabinet", self.cabinet_action),
             Transition("FOLLOW", lambda w: planner_error(w) or w.drive_status == Status.STATE_ERROR, "BREAK",
                        "blocked"),
             Transition("BREAK", planner_done, "PLAN", "link broken"),
+            Transition("BREAK", planner_error, "GIVE_WAY", "blocked by something that moves: give way"),
+            Transition("GIVE_WAY", lambda w: w.planner_status in (Status.STATE_DONE, Status.STATE_ERROR), "PLAN",
+                       "stepped aside"),
             Transition("RESET", planner_done, "PLAN", "links reset"),
             Transition("CABINET", lambda w: not w.cabinets_to_visit, "DONE", "every cabinet visited"),
             Transition("CABINET", lambda w: True, "PLAN", "next cabinet", self.next_cabinet),
@@ -91,6 +97,9 @@ class HospitalTaskManager(TableTaskManager):
 
     def count_replan(self, world: WorldModel) -> None:
         self.replans += 1
+
+    def plan_found(self, world: WorldModel) -> None:
+        self.replans = 0  # only "no path" again and again, right after resets, is hopeless
 
     def new_fit_spot(self, world: WorldModel) -> None:
         if self._fit_spot_changed is not None:

@@ -107,7 +107,11 @@ class Perceptor:
         """Known walls in the laser's blind sector join the proximity region: the global
         map's once fitted, else the confirmed walls of the local map; and so do the points
         seen a moment ago that are now behind the robot."""
-        world.proximity = np.concatenate((world.proximity, self._recent_behind(world)))
+        if world.global_map is not None:
+            # only where there is clutter the map does not know (boxes, people, shut doors): in
+            # an escape room the local map's walls cover the blind sector, and smeared memories
+            # of them (odometry lags a scan by up to one reading) would crowd a 0.55 m corridor
+            world.proximity = np.concatenate((world.proximity, self._recent_behind(world)))
         if world.map_from_zero is not None:
             if self._map_walls is None:
                 self._map_walls = localize.map_segments(world.global_map)

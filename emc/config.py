@@ -48,6 +48,7 @@ class PerceptorConfig:
     memory_time: float
     memory_reach: float
     memory_stride: int
+    door_every: int
 
 
 @dataclass(frozen=True)

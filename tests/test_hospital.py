@@ -172,10 +172,6 @@ PERSON_STANDOFF = (
     "wide side, or a give-way spot chosen outside the person's path.")
 # ------------------------------------------------------------------------- sensors
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "measured: timeout at 600 s in FOLLOW, nothing visited; localisation mean 1 mm, max 4 mm. "
-    "Not the laser nor the drift: the run meets the hallway person at another moment than the "
-    "default one and ends in the standoff. " + PERSON_STANDOFF))
 def test_real_pico_laser_and_odometry_drift_win():
     data = variant(laser=PICO_LASER, odometry={"drift": 0.006})
     assert_won(trial(data, DEFAULT_ORDER), DEFAULT_ORDER)
@@ -183,15 +179,11 @@ def test_real_pico_laser_and_odometry_drift_win():
 
 # ------------------------------------------------------------------------- any start heading
 
-HEADING_MINUS_2 = (
-    "measured: collision at t = 69.4 s in FOLLOW, nothing visited, after a long standoff with the "
-    "hallway person (see PERSON_STANDOFF); the collision comes while sliding past them. " + PERSON_STANDOFF)
-
 
 @pytest.mark.parametrize("heading", [
     0.0,
     2.2,
-    pytest.param(-2.0, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=HEADING_MINUS_2)),
+    -2.0,
     3.1,
 ])
 def test_any_start_heading_in_the_start_area_wins(heading):

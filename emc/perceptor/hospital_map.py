@@ -54,10 +54,9 @@ def off_doorways(points_map: np.ndarray, doors: np.ndarray, tolerance: float) ->
     """A mask of the points farther than `tolerance` from every doorway line: a shut door
     often continues a wall exactly, and its points would slide the estimate along that
     wall. Whatever stands in a doorway does not belong to the map."""
-    keep = np.ones(len(points_map), dtype=bool)
-    for a, b in doors:
-        ab = b - a
-        t = np.clip(((points_map - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-        near = np.hypot(*(points_map - (a + t[:, None] * ab)).T) < tolerance
-        keep &= ~near
-    return keep
+    a, ab = doors[:, 0], doors[:, 1] - doors[:, 0]                               # (D, 2)
+    rel = points_map[None, :, :] - a[:, None, :]                                 # (D, N, 2)
+    t = np.clip(np.einsum("dnk,dk->dn", rel, ab) / np.maximum(np.einsum("dk,dk->d", ab, ab), 1e-12)[:, None],
+                0.0, 1.0)
+    gap = rel - t[..., None] * ab[:, None, :]
+    return ~np.any(np.einsum("dnk,dnk->dn", gap, gap) < tolerance * tolerance, axis=0)

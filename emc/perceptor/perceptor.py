@@ -183,7 +183,7 @@ class Perceptor:
         else:
             world.map_pose = predicted
         gmap = world.global_map
-        if len(gmap.doors):
+        if len(gmap.doors) and self._scans % p.door_every == 0:  # doors change slowly: every few scans
             doors = gmap.door_segments()
             all_points = world.map_pose.transform_points(self._points)
             shut = shut_doorways(all_points, doors, p.door_tolerance, p.door_min_share, p.door_bin)

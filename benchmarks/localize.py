@@ -23,7 +23,11 @@ import time
 from dataclasses import dataclass, field as dataclass_field
 from pathlib import Path
 
+import sys
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/timing.py, also when loaded by path
+from timing import median_time  # noqa: E402
 
 from emc.config import Config, load_config
 from emc.geometry import Pose, wrap_angle
@@ -158,14 +162,7 @@ def track_drive(config: Config, seed: int = 0, field: DistanceField | None = Non
     return track
 
 
-def _median(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+_median = median_time
 
 
 def first_scan_points(config: Config, start: Pose, seed: int = 0, **scenario) -> tuple[np.ndarray, Pose]:

@@ -18,7 +18,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+import sys
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/timing.py, also when loaded by path
+from timing import median_time  # noqa: E402
 
 from emc.config import Config, load_config
 from emc.geometry import Pose
@@ -70,14 +74,7 @@ def build_scene(world_path: str, turn_scans: int = 40) -> Scene:
     return Scene(world, config, start, scan, fit_walls(scan, config.scan), local, t)
 
 
-def _median(fn: Callable[[], object], repeats: int) -> float:
-    fn()  # warm up
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+_median = median_time
 
 
 def stage_fit_walls(scene: Scene, repeats: int) -> tuple[float, str]:

@@ -169,6 +169,7 @@ class HospitalConfig:
     pass_radius: float
     block_reach: float
     give_way_step: float
+    pass_clearance: float
 
 
 @dataclass(frozen=True)

@@ -53,6 +53,7 @@ class PathPlanner:
         self._index = 0                          # the next node's position in _route
         self._from_node: int | None = None       # the node last passed (None: from the start spot)
         self._resets = 0                         # resets in a row without reaching a cabinet
+        self._detour: list[np.ndarray] = []      # waypoints round something that moves
         self._turned = 0.0
         self._last_heading: float | None = None
         self._explore: Pose | None = None
@@ -207,31 +208,59 @@ class PathPlanner:
         world.planner_status = Status.STATE_DONE
 
     def _give_way(self, world: WorldModel, pose: Pose, entered: bool) -> None:
-        """Step aside, across the way the robot was going, to the side with more room: a
-        person who waits for the robot to clear their way can then walk on."""
-        if entered or self._explore is None:
-            here = np.array((pose.x, pose.y))
-            ahead = (np.array((world.next_node.x, world.next_node.y)) - here) if world.next_node is not None \
-                else np.array((math.cos(pose.a), math.sin(pose.a)))
-            ahead = ahead / max(float(np.hypot(*ahead)), 1e-9)
-            side = np.array((-ahead[1], ahead[0]))
-            to_robot = pose.inverse()
-            room = []
-            for sign in (1.0, -1.0):
-                d = to_robot.transform_points((here + sign * side)[None])[0]
-                d = d / max(float(np.hypot(*d)), 1e-9)
-                room.append(geo_free(world.proximity, d))
-            sign = 1.0 if room[0] >= room[1] else -1.0
-            step = min(self.config.hospital.give_way_step, max(room) - 0.05)
-            target = here + sign * side * max(step, 0.0) - ahead * 0.1
-            self._explore = Pose(float(target[0]), float(target[1]), pose.a)
-        world.next_node = world.destination = self._explore
-        world.path = [self._explore]
-        reached = math.hypot(self._explore.x - pose.x, self._explore.y - pose.y) < 0.1
+        """Something that moves stands in the way (a person waits for the robot as the robot
+        waits for them): pass it on the side with room — first across, clear of what is
+        ahead, then along, past it — or, when neither side has room, step aside."""
+        if entered or not self._detour:
+            self._detour = self._detour_points(world, pose)
+        here = np.array((pose.x, pose.y))
+        while len(self._detour) > 1 and np.hypot(*(self._detour[0] - here)) < self.config.hospital.pass_radius / 2:
+            self._detour.pop(0)
+        goal = self._detour[0]
+        heading = pose.a if len(self._detour) > 1 else float(wrap_angle(
+            math.atan2(*(self._detour[0] - here)[::-1]) - DIAGONAL)) if np.hypot(*(self._detour[0] - here)) > 0.2 else pose.a
+        world.next_node = Pose(float(goal[0]), float(goal[1]), pose.a if len(self._detour) > 1 else heading)
+        world.destination = Pose(float(self._detour[-1][0]), float(self._detour[-1][1]), world.next_node.a)
+        world.path = [Pose(float(p[0]), float(p[1]), world.next_node.a) for p in self._detour]
+        reached = len(self._detour) == 1 and np.hypot(*(goal - here)) < 0.1
         if reached or (world.drive_status == Status.STATE_ERROR and not entered):
+            self._detour = []
             world.planner_status = Status.STATE_DONE
         else:
             world.planner_status = Status.STATE_BUSY
+
+    def _detour_points(self, world: WorldModel, pose: Pose) -> list[np.ndarray]:
+        here = np.array((pose.x, pose.y))
+        ahead = (np.array((world.next_node.x, world.next_node.y)) - here) if world.next_node is not None \
+            else np.array((math.cos(pose.a), math.sin(pose.a)))
+        ahead = ahead / max(float(np.hypot(*ahead)), 1e-9)
+        side = np.array((-ahead[1], ahead[0]))
+        points = pose.transform_points(world.proximity) - here if len(world.proximity) else np.empty((0, 2))
+        along, lateral = points @ ahead, points @ side
+        blockers = (along > 0.0) & (along < 1.0) & (np.abs(lateral) < 0.6)
+        to_robot = pose.inverse()
+
+        def room(direction: np.ndarray) -> float:  # free run along a map-frame direction
+            d = to_robot.transform_points((here + direction)[None])[0]
+            return geo_free(world.proximity, d / max(float(np.hypot(*d)), 1e-9))
+
+        clearance = self.config.hospital.pass_clearance
+        if np.any(blockers):
+            options = []
+            for sign in (1.0, -1.0):
+                extent = float(np.max(sign * lateral[blockers]))   # how far the obstacle reaches to that side
+                shift = max(extent + clearance, 0.0)
+                if room(sign * side) >= shift + 0.05:
+                    options.append((shift, sign))
+            if options:
+                shift, sign = min(options)
+                past = float(np.max(along[blockers])) + clearance + 0.3
+                first = here + sign * side * shift
+                return [first, first + ahead * past]
+        left, right = room(side), room(-side)
+        sign = 1.0 if left >= right else -1.0
+        step = min(self.config.hospital.give_way_step, max(left, right) - 0.05)
+        return [here + sign * side * max(step, 0.0) - ahead * 0.1]
 
     _hospital_modes = {
         Mode.PP_MODE_PLAN: _plan,

@@ -15,6 +15,7 @@ scenario shuts door 3, puts a box in the hallway and walks a person up and down 
 from __future__ import annotations
 
 import copy
+import itertools
 import json
 import math
 from pathlib import Path
@@ -42,9 +43,8 @@ MEAN_HEADING_ERR, MAX_HEADING_ERR = math.radians(1.0), math.radians(3.0)   # rad
 # (straight lines from doorway to doorway), so a run below SHORT_ROUTE went through door 3.
 SHORT_ROUTE, LONG_ROUTE_AT_LEAST = 10.0, 11.8
 
-# Every order of cabinets run in this file (test_cabinet_orders_*), as a Latin square:
-# each cabinet comes first, second, third and last exactly once.
-ORDERS = [[3, 2, 1, 0], [2, 0, 3, 1], [1, 3, 0, 2], [0, 1, 2, 3]]
+# Every order of the four 2019 cabinets: all 24 permutations are run (test_cabinet_orders_win).
+ORDERS = [list(order) for order in itertools.permutations(range(4))]
 
 
 # ------------------------------------------------------------------------- helpers
@@ -191,28 +191,13 @@ def test_any_start_heading_in_the_start_area_wins(heading):
 
 # ------------------------------------------------------------------------- every cabinet in every position
 
-def test_cabinet_orders_cover_every_cabinet_in_every_position():
+def test_the_orders_run_are_every_order_of_the_four_cabinets():
     cabinets = set(range(len(HOSPITAL_2019["cabinets"])))
     assert cabinets == {0, 1, 2, 3}
-    for order in ORDERS:
-        assert sorted(order) == sorted(cabinets)
-    for position in range(len(cabinets)):
-        assert {order[position] for order in ORDERS} == cabinets, position
-    assert len({tuple(order) for order in ORDERS}) == len(ORDERS)
+    assert {tuple(order) for order in ORDERS} == set(itertools.permutations(sorted(cabinets)))
 
 
-ORDER_BLIND_PERSON: dict[tuple[int, ...], str] = {}  # every order of the Latin square wins
-
-
-def _order_param(order: list[int]):
-    reason = ORDER_BLIND_PERSON.get(tuple(order))
-    if reason is None:
-        return order
-    return pytest.param(order, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=reason))
-
-
-@pytest.mark.parametrize("order", [_order_param(order) for order in ORDERS],
-                         ids=lambda order: "-".join(map(str, order)))
+@pytest.mark.parametrize("order", ORDERS, ids=lambda order: "-".join(map(str, order)))
 def test_cabinet_orders_win(order):
     assert_won(trial(HOSPITAL_2019, order), order)
 

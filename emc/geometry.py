@@ -7,6 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 
 
+# PICO's footprint in its own frame: x in [-0.1, 0.1], y in [-0.2, 0.2] (the contract's default)
+FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y = 0.1, 0.2
+
+
 def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
     """The angle in [-pi, pi)."""
     return (a + math.pi) % (2 * math.pi) - math.pi

@@ -28,6 +28,10 @@ class LaserData:
         """The angle of every beam in the robot frame."""
         return self.angle_min + self.angle_increment * np.arange(len(self.ranges))
 
+    def field_of_view(self) -> tuple[float, float]:
+        """The angles of the first and the last beam (robot frame)."""
+        return self.angle_min, self.angle_min + self.angle_increment * (len(self.ranges) - 1)
+
 
 @dataclass(frozen=True)
 class OdometryData:

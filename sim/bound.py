@@ -29,6 +29,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from emc.geometry import wrap_angle
+from emc.segments import min_point_distance, point_segment_distance, segment_distance
 from emc.world_file import World
 
 GOAL_SAMPLES = 21        # points across the corridor just past the finish line
@@ -42,40 +43,9 @@ _CHUNK = 20000           # candidate edges tested at once (bounds the temporary 
 # Vectorised distances
 # ---------------------------------------------------------------------------------------------
 
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-
-def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance from points p to segments ab; all (..., 2), broadcast together."""
-    ab = b - a
-    denom = np.maximum((ab * ab).sum(axis=-1), 1e-300)
-    t = np.clip(((p - a) * ab).sum(axis=-1) / denom, 0.0, 1.0)
-    closest = a + t[..., None] * ab
-    return np.linalg.norm(p - closest, axis=-1)
-
-
-def segment_segment_distance(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """Distance between segments p1p2 and q1q2; all (..., 2), broadcast together.
-
-    Two segments that cross are 0 apart; otherwise the closest pair of points always
-    involves an endpoint of one of them, so the minimum of four point-to-segment
-    distances is exact (touching, collinear and degenerate cases included)."""
-    d = np.minimum(np.minimum(point_segment_distance(p1, q1, q2), point_segment_distance(p2, q1, q2)),
-                   np.minimum(point_segment_distance(q1, p1, p2), point_segment_distance(q2, p1, p2)))
-    r, s = p2 - p1, q2 - q1
-    d1, d2 = _cross(s, p1 - q1), _cross(s, p2 - q1)
-    d3, d4 = _cross(r, q1 - p1), _cross(r, q2 - p1)
-    crossing = (d1 * d2 < 0) & (d3 * d4 < 0)
-    return np.where(crossing, 0.0, d)
-
-
-def min_distance_to_walls(points: np.ndarray, walls: np.ndarray) -> np.ndarray:
-    """(N,) distance from each of the points (N, 2) to the nearest of the walls (W, 2, 2)."""
-    points = np.asarray(points, dtype=float).reshape(-1, 2)
-    if len(walls) == 0:
-        return np.full(len(points), np.inf)
-    return point_segment_distance(points[:, None, :], walls[None, :, 0], walls[None, :, 1]).min(axis=1)
+# shared with the planner (emc/segments.py), under the names this module has always had
+segment_segment_distance = segment_distance
+min_distance_to_walls = min_point_distance
 
 
 def segments_clear(a: np.ndarray, b: np.ndarray, walls: np.ndarray, clearance: float) -> np.ndarray:

@@ -14,10 +14,10 @@ import numpy as np
 
 from emc.config import DriveConfig, RobotConfig
 from emc.drive import potential_field as pf
-from emc.geometry import Pose, wrap_angle
+from emc.geometry import FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y, Pose, wrap_angle
 from emc.world_model import ZERO_TWIST, Mode, Status, Twist, WorldModel
 
-HALF_X, HALF_Y = 0.1, 0.2  # PICO's footprint, x in [-0.1, 0.1], y in [-0.2, 0.2]
+HALF_X, HALF_Y = FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y
 
 
 class DriveController:
@@ -49,7 +49,7 @@ class DriveController:
             world.drive_status = Status.STATE_ERROR
             return
         scan = world.laser
-        fov = None if scan is None else (scan.angle_min, scan.angle_min + scan.angle_increment * (len(scan.ranges) - 1))
+        fov = None if scan is None else scan.field_of_view()
         world.command = self.command(np.array((rel.x, rel.y)), heading_error, world.proximity, final, fov)
         world.drive_status = Status.STATE_BUSY
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from emc.geometry import Pose
+from emc.segments import min_point_distance
 
 
 def shut_doorways(points_map: np.ndarray, doors: np.ndarray, tolerance: float, min_share: float,
@@ -32,8 +33,8 @@ def shut_doorways(points_map: np.ndarray, doors: np.ndarray, tolerance: float, m
     return shut
 
 
-def seen_open(points_map: np.ndarray, robot: Pose, doors: np.ndarray, scan_angles: np.ndarray,
-              scan_ranges: np.ndarray, depth: float) -> set[int]:
+def seen_open(robot: Pose, doors: np.ndarray, scan_angles: np.ndarray, scan_ranges: np.ndarray,
+              depth: float) -> set[int]:
     """Doorways whose middle the laser looks through: the beam aimed at the doorway's
     midpoint goes on at least `depth` past it."""
     opened: set[int] = set()
@@ -54,9 +55,4 @@ def off_doorways(points_map: np.ndarray, doors: np.ndarray, tolerance: float) ->
     """A mask of the points farther than `tolerance` from every doorway line: a shut door
     often continues a wall exactly, and its points would slide the estimate along that
     wall. Whatever stands in a doorway does not belong to the map."""
-    a, ab = doors[:, 0], doors[:, 1] - doors[:, 0]                               # (D, 2)
-    rel = points_map[None, :, :] - a[:, None, :]                                 # (D, N, 2)
-    t = np.clip(np.einsum("dnk,dk->dn", rel, ab) / np.maximum(np.einsum("dk,dk->d", ab, ab), 1e-12)[:, None],
-                0.0, 1.0)
-    gap = rel - t[..., None] * ab[:, None, :]
-    return ~np.any(np.einsum("dnk,dnk->dn", gap, gap) < tolerance * tolerance, axis=0)
+    return min_point_distance(points_map, doors) >= tolerance

@@ -26,7 +26,7 @@ from emc.perceptor.features import identify
 from emc.perceptor.hospital_map import off_doorways, seen_open, shut_doorways
 from emc.perceptor.locate import locate, odometry_pose
 from emc.perceptor.merge import is_confirmed, merge
-from emc.perceptor.proximity import close_proximity, remembered_walls, scan_points
+from emc.perceptor.proximity import close_proximity, in_blind_sector, remembered_walls, scan_points
 from emc.perceptor.scan import fit_walls
 from emc.perceptor.types import LocalMap
 from emc.world_model import Mode, Status, WorldModel
@@ -38,7 +38,6 @@ class Perceptor:
         self._field: localize.DistanceField | None = None
         self._fit_clouds: list[np.ndarray] = []   # zero-frame points of the scans seen while fitting
         self._fit_heading: float | None = None    # heading at the last fit attempt
-        self.fit_attempts = 0
         self._scans = 0
         self._points = np.empty((0, 2))          # this scan's valid beams, robot frame
         self._recent: deque[tuple[float, np.ndarray]] = deque()  # (time, zero-frame points) of recent scans
@@ -97,11 +96,8 @@ class Perceptor:
         while self._recent and world.time - self._recent[0][0] > p.memory_time:
             self._recent.popleft()
         points = world.pose.inverse().transform_points(np.concatenate([pts for _, pts in self._recent]))
-        scan = world.laser
-        bearing = np.arctan2(points[:, 1], points[:, 0])
-        fov_end = scan.angle_min + scan.angle_increment * (len(scan.ranges) - 1)
-        unseen = (bearing < scan.angle_min) | (bearing > fov_end)
-        return points[unseen & (np.hypot(points[:, 0], points[:, 1]) <= p.proximity_radius)]
+        near = np.hypot(points[:, 0], points[:, 1]) <= p.proximity_radius
+        return points[near & in_blind_sector(points, world.laser)]
 
     def _remember_behind(self, world: WorldModel) -> None:
         """Known walls in the laser's blind sector join the proximity region: the global
@@ -113,9 +109,7 @@ class Perceptor:
             # of them (odometry lags a scan by up to one reading) would crowd a 0.55 m corridor
             world.proximity = np.concatenate((world.proximity, self._recent_behind(world)))
         if world.map_from_zero is not None:
-            if self._map_walls is None:
-                self._map_walls = localize.map_segments(world.global_map)
-            segments, to_robot = self._map_walls, world.map_pose.inverse()
+            segments, to_robot = self._map_segments(world), world.map_pose.inverse()
         elif world.local_map is not None:
             confirmed = [w for w in world.local_map.walls if is_confirmed(w, self.config.merge)]
             if not confirmed:
@@ -129,11 +123,15 @@ class Perceptor:
         world.proximity = np.concatenate((world.proximity, behind))
 
     # ------------------------------------------------------------------ global map
+    def _map_segments(self, world: WorldModel) -> np.ndarray:
+        if self._map_walls is None:
+            self._map_walls = localize.map_segments(world.global_map)
+        return self._map_walls
+
     def _distance_field(self, world: WorldModel) -> localize.DistanceField:
         if self._field is None:
             c = self.config.localize
-            self._field = localize.build_distance_field(localize.map_segments(world.global_map),
-                                                        c.resolution, c.margin)
+            self._field = localize.build_distance_field(self._map_segments(world), c.resolution, c.margin)
         return self._field
 
     def _fit(self, world: WorldModel) -> None:
@@ -145,7 +143,6 @@ class Perceptor:
         if self._fit_heading is not None and abs(float(wrap_angle(world.pose.a - self._fit_heading))) < p.fit_retry_turn:
             return
         self._fit_heading = world.pose.a
-        self.fit_attempts += 1
         cloud = world.pose.inverse().transform_points(np.concatenate(self._fit_clouds))
         field = self._distance_field(world)
         result = localize.global_fit(cloud, field, world.global_map.start_area, c)
@@ -182,11 +179,9 @@ class Perceptor:
             world.map_pose = pose
         else:
             world.map_pose = predicted
-        gmap = world.global_map
-        if len(gmap.doors) and self._scans % p.door_every == 0:  # doors change slowly: every few scans
-            doors = gmap.door_segments()
+        if len(doors) and self._scans % p.door_every == 0:  # doors change slowly: every few scans
             all_points = world.map_pose.transform_points(self._points)
             shut = shut_doorways(all_points, doors, p.door_tolerance, p.door_min_share, p.door_bin)
-            opened = seen_open(all_points, world.map_pose, doors, world.laser.angles(),
-                               world.laser.ranges.astype(float), p.door_open_depth)
+            opened = seen_open(world.map_pose, doors, world.laser.angles(), world.laser.ranges.astype(float),
+                               p.door_open_depth)
             world.shut_doors = (world.shut_doors | shut) - (opened - shut)

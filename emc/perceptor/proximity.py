@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from emc.io import LaserData
+from emc.segments import point_segment_distance
 
 
 def scan_points(scan: LaserData) -> np.ndarray:
@@ -24,18 +25,22 @@ def close_proximity(points: np.ndarray, radius: float) -> np.ndarray:
     return points[np.hypot(points[:, 0], points[:, 1]) <= radius]
 
 
+def in_blind_sector(points: np.ndarray, scan: LaserData) -> np.ndarray:
+    """Mask of the points (robot frame) at bearings the scan's beams do not cover."""
+    first, last = scan.field_of_view()
+    bearing = np.arctan2(points[:, 1], points[:, 0])
+    return (bearing < first) | (bearing > last)
+
+
 def remembered_walls(walls_robot: np.ndarray, scan: LaserData, radius: float, spacing: float) -> np.ndarray:
     """Points along known walls (segments (K, 2, 2) in the robot frame) that lie within
     `radius` and outside the laser's field of view: PICO cannot see behind itself, and
     turning on the spot next to a wall must not swing its corners into it."""
     if len(walls_robot) == 0:
         return np.empty((0, 2))
-    a, b = walls_robot[:, 0], walls_robot[:, 1]
-    # only walls that come within the radius matter (distance from the robot, the origin)
-    ab = b - a
-    t = np.clip(-np.einsum("ij,ij->i", a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0.0, 1.0)
-    close = np.hypot(*(a + t[:, None] * ab).T) <= radius
-    a, b, ab = a[close], b[close], ab[close]
+    # only walls that come within the radius of the robot (the origin) matter
+    close = point_segment_distance(np.zeros(2), walls_robot[:, 0], walls_robot[:, 1]) <= radius
+    a, ab = walls_robot[close, 0], walls_robot[close, 1] - walls_robot[close, 0]
     if len(a) == 0:
         return np.empty((0, 2))
     lengths = np.hypot(ab[:, 0], ab[:, 1])
@@ -45,6 +50,4 @@ def remembered_walls(walls_robot: np.ndarray, scan: LaserData, radius: float, sp
     t = (np.arange(counts.sum()) - first) / (counts[owner] - 1)
     points = a[owner] + t[:, None] * ab[owner]
     near = np.hypot(points[:, 0], points[:, 1]) <= radius
-    bearing = np.arctan2(points[:, 1], points[:, 0])
-    unseen = (bearing < scan.angle_min) | (bearing > scan.angle_min + scan.angle_increment * (len(scan.ranges) - 1))
-    return points[near & unseen]
+    return points[near & in_blind_sector(points, scan)]

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 
-from emc.geometry import Pose
+from emc.geometry import FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y, Pose
 from emc.perceptor.types import Exit, LocalMap
 
-HALF_X, HALF_Y = 0.1, 0.2
+HALF_X, HALF_Y = FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y
 
 
 def travel_angle(width: float, margin: float) -> float:

@@ -15,8 +15,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from emc.planner.roadmap import (TOUCH, Roadmap, links_keep_clearance, min_point_distance,
-                                 min_segment_distance, segment_distance)
+from emc.planner.roadmap import TOUCH, Roadmap, links_keep_clearance, min_segment_distance
+from emc.segments import min_point_distance, segment_distance
 
 FALLBACK_SHARES = (0.5, 0.0)  # when nothing is visible with `clearance`: these shares of it in turn
 FALLBACK_NODES = 3            # and then link only the nearest few nodes visible at that clearance

@@ -29,7 +29,7 @@ import numpy as np
 
 from emc.config import Config
 from emc.drive.potential_field import free_distance
-from emc.geometry import Pose, wrap_angle
+from emc.geometry import FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y, Pose, wrap_angle
 from emc.perceptor.types import Exit
 from emc.planner import escape as geo
 from emc.planner.graph import Graph
@@ -242,7 +242,7 @@ class PathPlanner:
 
         def room(direction: np.ndarray) -> float:  # free run along a map-frame direction
             d = to_robot.transform_points((here + direction)[None])[0]
-            return geo_free(world.proximity, d / max(float(np.hypot(*d)), 1e-9))
+            return geo_free(world.proximity, d / max(float(np.hypot(*d)), 1e-9), self.config.drive.guard_margin)
 
         clearance = self.config.hospital.pass_clearance
         if np.any(blockers):
@@ -347,7 +347,7 @@ class PathPlanner:
         world.planner_status = Status.STATE_DONE if past else Status.STATE_BUSY
 
 
-def geo_free(points: np.ndarray, direction: np.ndarray) -> float:
-    """How far the footprint (with a 3 cm margin) may translate along a unit direction
+def geo_free(points: np.ndarray, direction: np.ndarray, margin: float) -> float:
+    """How far the footprint, grown by `margin`, may translate along a unit direction
     (robot frame) before it meets one of the points, capped at 1 m."""
-    return min(1.0, free_distance(points, direction, 0.13, 0.23))
+    return min(1.0, free_distance(points, direction, FOOTPRINT_HALF_X + margin, FOOTPRINT_HALF_Y + margin))

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from emc.config import RoadmapConfig
+from emc.segments import min_point_distance, point_segment_distance, segment_distance
 from emc.world_file import GlobalMap
 
 TOL = 1e-9           # rounding slack on "keeps clearance"
@@ -72,27 +73,6 @@ class Roadmap:
 # Vectorised geometry
 # ---------------------------------------------------------------------------------------------
 
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-
-def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance from points p to segments ab; all (..., 2), broadcast together."""
-    ab = b - a
-    t = np.clip(((p - a) * ab).sum(axis=-1) / np.maximum((ab * ab).sum(axis=-1), 1e-300), 0.0, 1.0)
-    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
-
-
-def segment_distance(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """Distance between segments p1p2 and q1q2 (all (..., 2), broadcast): 0 when they cross,
-    otherwise the least of the four endpoint-to-segment distances (exact, degenerate cases too)."""
-    d = np.minimum(np.minimum(point_segment_distance(p1, q1, q2), point_segment_distance(p2, q1, q2)),
-                   np.minimum(point_segment_distance(q1, p1, p2), point_segment_distance(q2, p1, p2)))
-    r, s = p2 - p1, q2 - q1
-    crossing = (_cross(s, p1 - q1) * _cross(s, p2 - q1) < 0) & (_cross(r, q1 - p1) * _cross(r, q2 - p1) < 0)
-    return np.where(crossing, 0.0, d)
-
-
 def min_segment_distance(a: np.ndarray, b: np.ndarray, segments: np.ndarray) -> np.ndarray:
     """(E,): the distance from each segment a[k]-b[k] ((E, 2) each) to the nearest of `segments`
     (K, 2, 2); +inf when there are none."""
@@ -107,14 +87,6 @@ def min_segment_distance(a: np.ndarray, b: np.ndarray, segments: np.ndarray) -> 
         sl = slice(k, k + step)
         out[sl] = segment_distance(a[sl, None, :], b[sl, None, :], q1, q2).min(axis=1)
     return out
-
-
-def min_point_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """(N,): distance from each point to the nearest of `segments` (+inf when there are none)."""
-    points = np.asarray(points, dtype=float).reshape(-1, 2)
-    if len(segments) == 0:
-        return np.full(len(points), np.inf)
-    return point_segment_distance(points[:, None, :], segments[None, :, 0], segments[None, :, 1]).min(axis=1)
 
 
 def links_keep_clearance(a: np.ndarray, b: np.ndarray, obstacles: np.ndarray, clearance: float,

@@ -1,0 +1,41 @@
+"""Vectorised distances between points and straight segments (walls, doorways, links).
+
+One home for them: the planner's roadmap, the perceptor and the simulator's bounds all
+ask the same questions of the same kind of geometry."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """z of the 2D cross product, over the last axis."""
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from points p to segments ab; all (..., 2), broadcast together."""
+    ab = b - a
+    t = np.clip(((p - a) * ab).sum(axis=-1) / np.maximum((ab * ab).sum(axis=-1), 1e-300), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
+
+
+def segment_distance(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
+    """Distance between segments p1p2 and q1q2 (all (..., 2), broadcast).
+
+    Two segments that cross are 0 apart; otherwise the closest pair of points always
+    involves an endpoint of one of them, so the minimum of four point-to-segment
+    distances is exact (touching, collinear and degenerate cases included)."""
+    d = np.minimum(np.minimum(point_segment_distance(p1, q1, q2), point_segment_distance(p2, q1, q2)),
+                   np.minimum(point_segment_distance(q1, p1, p2), point_segment_distance(q2, p1, p2)))
+    r, s = p2 - p1, q2 - q1
+    crossing = (cross(s, p1 - q1) * cross(s, p2 - q1) < 0) & (cross(r, q1 - p1) * cross(r, q2 - p1) < 0)
+    return np.where(crossing, 0.0, d)
+
+
+def min_point_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """(N,): distance from each point (N, 2) to the nearest of `segments` (K, 2, 2); +inf
+    when there are none."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(segments) == 0:
+        return np.full(len(points), np.inf)
+    return point_segment_distance(points[:, None, :], segments[None, :, 0], segments[None, :, 1]).min(axis=1)

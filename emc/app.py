@@ -103,6 +103,8 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
     from emc import loop, stack, visualization
     from sim.simulator import Simulator  # the entry point chooses the IO
 
+    if out_dir is not None:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
     sim = Simulator(world, seed, config, requested=tuple(requested), realtime=realtime, verbose=verbose)
     model = WorldModel(cabinets_to_visit=list(requested))
     if challenge == "hospital":

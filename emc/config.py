@@ -33,6 +33,7 @@ class RobotConfig:
 @dataclass(frozen=True)
 class PerceptorConfig:
     proximity_radius: float
+    surroundings_radius: float
     memory_spacing: float
     fit_beam_stride: int
     fit_retry_turn: float
@@ -45,9 +46,12 @@ class PerceptorConfig:
     map_every: int
     align_max_step: float
     align_max_turn: float
-    memory_time: float
+    memory_max_age: float
     memory_reach: float
     memory_stride: int
+    memory_off_map: float
+    memory_depth: float
+    memory_depth_step: float
     door_every: int
 
 
@@ -140,6 +144,10 @@ class DriveConfig:
     turn_lookahead: float
     blind_margin: float
     blind_speed: float
+    slide_below: float
+    slide_directions: int
+    slide_max_angle: float
+    blind_heading_error: float
     arrive_distance: float
     arrive_heading: float
     blocked_time: float
@@ -170,6 +178,11 @@ class HospitalConfig:
     block_reach: float
     give_way_step: float
     pass_clearance: float
+    pass_back_step: float
+    pass_back_steps: int
+    give_way_retreat: float
+    trail_spacing: float
+    trail_length: int
 
 
 @dataclass(frozen=True)
@@ -293,6 +306,9 @@ def load_config(override: str | Path | None = None) -> Config:
             raise ConfigError(f"config file {override}: {exc}") from None
     config = _build(Config, table, "config")
     _check_ranges(config)
+    if config.perceptor.surroundings_radius < config.perceptor.proximity_radius:
+        raise ConfigError("perceptor.surroundings_radius: must not be below proximity_radius "
+                          f"({config.perceptor.proximity_radius:g}), got {config.perceptor.surroundings_radius:g}")
     return config
 
 
@@ -303,6 +319,7 @@ def _check_ranges(config: Config) -> None:
         "robot.max_vy": config.robot.max_vy,
         "robot.max_va": config.robot.max_va,
         "perceptor.proximity_radius": config.perceptor.proximity_radius,
+        "perceptor.surroundings_radius": config.perceptor.surroundings_radius,
         "scan.gap_distance": config.scan.gap_distance,
         "scan.max_error": config.scan.max_error,
         "scan.mean_error": config.scan.mean_error,

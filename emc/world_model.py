@@ -71,6 +71,7 @@ class WorldModel:
     local_map: Any = None                     # walls and corners merged over time (zero frame)
     global_map: GlobalMap | None = None       # the map handed to the robot (map frame)
     proximity: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))  # laser points near the robot (robot frame)
+    surroundings: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))  # the same, farther out (for the planner)
     zero_pose: Pose | None = None             # the first odometry reading: origin of the zero frame
     pose: Pose = field(default_factory=Pose)  # current pose in the zero frame (odometry)
     map_pose: Pose | None = None              # current pose on the global map; None until the first fit
@@ -80,6 +81,7 @@ class WorldModel:
     rejected_doors: list[np.ndarray] = field(default_factory=list)  # openings found to be no door (zero frame)
 
     shut_doors: set[int] = field(default_factory=set)  # doorways of the global map the laser saw shut
+    doors_seen_shut: set[int] = field(default_factory=set)  # every doorway seen shut in this run (never forgotten)
 
     # --- path planner ------------------------------------------------------------------
     roadmap: Any = None                       # nodes and links (emc.planner.roadmap.Roadmap)

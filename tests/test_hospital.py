@@ -67,7 +67,7 @@ def describe(result) -> str:
     report = {k: v for k, v in result.report.items() if k not in ("world",)}
     model = result.model
     return (f"report={report}, last phase={model.phase!r}, message={model.message!r}, "
-            f"shut doors seen={sorted(model.shut_doors)}, broken links={sorted(model.broken_links)}, "
+            f"shut doors seen={sorted(model.shut_doors)} (ever: {sorted(model.doors_seen_shut)}), broken links={sorted(model.broken_links)}, "
             f"error={result.error!r}")
 
 
@@ -171,18 +171,9 @@ def test_real_pico_laser_and_odometry_drift_win():
 # ------------------------------------------------------------------------- any start heading
 
 
-@pytest.mark.parametrize("heading", [
-    0.0,
-    2.2,
-    pytest.param(-2.0, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-        "measured: collision with the hallway person at t = 29.7 s, nothing visited. After a "
-        "standoff the robot passes the person on their west side at (2.96, 5.06), heading 2.88 rad "
-        "(facing away from them: they are in the laser's blind sector), with 4 cm between "
-        "footprint and person; the person walks north, so the simulated pause rule (robot ahead "
-        "of them) does not hold them, and a small turn (-0.09 rad/s) closes the gap. Needs the "
-        "pass to keep its clearance from a person it cannot see: face them while passing."))),
-    3.1,
-])
+# every 45 degrees round, and -2.0 rad: the start that once ended in a collision (the way out of
+# the start room leads past the hallway person with the robot's back to them)
+@pytest.mark.parametrize("heading", [round(k * math.pi / 4 - math.pi, 3) for k in range(8)] + [-2.0])
 def test_any_start_heading_in_the_start_area_wins(heading):
     start = {**HOSPITAL_2019["scenario"]["start"], "a": heading}
     assert 4.5 <= start["x"] <= 5.5 and 2.0 <= start["y"] <= 3.0  # Group 2's start area
@@ -214,7 +205,7 @@ def test_door_shutting_on_the_route_is_replanned_around():
     planned = assert_won(trial(base, requested), requested)
     faulty = trial(variant(base, faults={"close_door": [{"t": 8.0, "door": 1}]}), requested)
     report = assert_won(faulty, requested)
-    assert 1 in faulty.model.shut_doors, describe(faulty)        # it saw the door shut ...
+    assert 1 in faulty.model.doors_seen_shut, describe(faulty)   # it saw the door shut ...
     assert report["distance_m"] > planned["distance_m"] + 2.0    # ... and drove round it
     assert report["sim_time_s"] > planned["sim_time_s"]
 

@@ -18,6 +18,9 @@ from emc.geometry import FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y, Pose, wrap_angle
 from emc.world_model import ZERO_TWIST, Mode, Status, Twist, WorldModel
 
 HALF_X, HALF_Y = FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y
+# what is tried, in turn, when the commanded motion would bring a point within the guard
+# margin: (share of the velocity, keep the turn)
+SWEEP_FALLBACKS = ((1.0, True), (1.0, False), (0.5, False), (0.25, False), (0.0, True))
 
 
 class DriveController:
@@ -67,18 +70,40 @@ class DriveController:
         turn = pf.heading_rate(heading_error, c.heading_gain, self.robot.max_va)
         if fov is not None and np.hypot(*velocity) > 1e-3:
             # the laser cannot see where the robot would go: go slowly there, on memory alone,
-            # and turn (rather than towards the target heading) until it can see its way
+            # and turn until it can see its way
             bearing = math.atan2(velocity[1], velocity[0])
             lo, hi = fov[0] + c.blind_margin, fov[1] - c.blind_margin
             if not lo <= bearing <= hi:
                 speed = float(np.hypot(*velocity))
                 if speed > c.blind_speed:
                     velocity = velocity * (c.blind_speed / speed)
-                turn = pf.heading_rate(bearing - min(max(bearing, lo), hi), c.heading_gain, self.robot.max_va)
-        velocity = pf.guard_speed(velocity, points, HALF_X, HALF_Y, c.guard_margin, c.guard_deceleration, c.guard_latency)
+                if abs(heading_error) < c.blind_heading_error:
+                    # nearly at the heading asked for, yet blind that way (a detour, a step
+                    # aside): turn until the laser covers the way
+                    turn = pf.heading_rate(bearing - min(max(bearing, lo), hi), c.heading_gain, self.robot.max_va)
+                # else: the heading asked for faces the way (the planner heads every node so that
+                # the robot travels on its diagonal, in view), so the heading control turns it there
+        guarded = pf.guard_speed(velocity, points, HALF_X, HALF_Y, c.guard_margin, c.guard_deceleration, c.guard_latency)
+        if np.hypot(*guarded) < c.slide_below * np.hypot(*velocity):
+            # held back hard: a way a little to the side may still get on (past a corner it grazes)
+            guarded = pf.slide(velocity, points, HALF_X, HALF_Y, c.guard_margin, c.guard_deceleration,
+                               c.guard_latency, c.slide_directions, c.slide_max_angle)
+        velocity = guarded
         if not pf.rotation_is_clear(points, turn * c.turn_lookahead, HALF_X + c.guard_margin, HALF_Y + c.guard_margin):
             turn = 0.0  # a corner would swing into something: drive on, turn later
-        return Twist(float(velocity[0]), float(velocity[1]), turn)
+        return self._swept(velocity, turn, points)
+
+    def _swept(self, velocity: np.ndarray, turn: float, points: np.ndarray) -> Twist:
+        """The command itself if the motion it starts keeps clear of every point until the
+        robot could have stopped; else the first of: without the turn, slower, only the turn,
+        standing still."""
+        c = self.config
+        horizon = max(c.turn_lookahead, c.guard_latency + float(np.hypot(*velocity)) / c.guard_deceleration)
+        for scale, keep_turn in SWEEP_FALLBACKS:
+            v, t = velocity * scale, turn if keep_turn else 0.0
+            if pf.sweep_is_clear(points, v, t, horizon, HALF_X, HALF_Y, c.guard_margin):
+                return Twist(float(v[0]), float(v[1]), t)
+        return ZERO_TWIST
 
     def _blocked(self, world: WorldModel, target: Pose, remaining: float, rel: Pose) -> bool:
         """No progress towards this target for blocked_time, or the target is occupied."""

@@ -5,7 +5,9 @@ radius pushes it away, harder the closer it is to the footprint (not to the cent
 is a 0.2 x 0.4 m box, and a door jamb meets its corner first). The sum is a velocity in
 the robot frame. A last guard limits the speed along that velocity so the robot can
 always stop before its footprint would touch a point: the field steers, the guard makes
-sure nothing is hit.
+sure nothing is hit. Because the laser points and the footprint are in the robot frame,
+the guard also plays the command forward (`sweep_is_clear`): a turn while driving swings
+the corners, and only the whole motion says whether a corner meets a point.
 """
 from __future__ import annotations
 
@@ -23,6 +25,11 @@ def footprint_clearance(points: np.ndarray, half_x: float, half_y: float) -> tup
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = np.where(dist[:, None] > 1e-9, away / dist[:, None], 0.0)
     return dist, unit
+
+
+def _distance_to_box(x: np.ndarray, y: np.ndarray, half_x: float, half_y: float) -> np.ndarray:
+    """Distance from points (x, y arrays, robot frame) to the footprint rectangle (0 inside)."""
+    return np.hypot(np.maximum(np.abs(x) - half_x, 0.0), np.maximum(np.abs(y) - half_y, 0.0))
 
 
 def attraction(target: np.ndarray, speed: float, slow_radius: float) -> np.ndarray:
@@ -88,6 +95,30 @@ def guard_speed(velocity: np.ndarray, points: np.ndarray, half_x: float, half_y:
     return velocity * min(1.0, allowed / speed)
 
 
+def slide(velocity: np.ndarray, points: np.ndarray, half_x: float, half_y: float, margin: float,
+          deceleration: float, latency: float, directions: int, max_angle: float) -> np.ndarray:
+    """The guarded velocity that makes the most progress along `velocity`: among `directions`
+    headings round the circle within max_angle of it, the one whose guarded speed times the
+    cosine of its angle to `velocity` is largest (the guarded `velocity` itself when nothing
+    beats it). A robot whose corner grazes a point can still slip past it sideways."""
+    speed = float(np.hypot(*velocity))
+    best = guard_speed(velocity, points, half_x, half_y, margin, deceleration, latency)
+    if speed < 1e-9:
+        return best
+    best_progress = float(np.hypot(*best))
+    wanted = math.atan2(velocity[1], velocity[0])
+    for k in range(directions):
+        off = float(((2.0 * math.pi * k / directions) + math.pi) % (2.0 * math.pi) - math.pi)
+        if abs(off) > max_angle or off == 0.0:
+            continue
+        u = np.array((math.cos(wanted + off), math.sin(wanted + off)))
+        guarded = guard_speed(u * speed, points, half_x, half_y, margin, deceleration, latency)
+        progress = float(np.hypot(*guarded)) * math.cos(off)
+        if progress > best_progress + 1e-6:
+            best, best_progress = guarded, progress
+    return best
+
+
 def clip_per_axis(velocity: np.ndarray, max_x: float, max_y: float) -> np.ndarray:
     """Scale (keeping the direction) so that |vx| <= max_x and |vy| <= max_y: a holonomic
     base with per-axis caps is fastest on the diagonal (0.71 m/s for 0.5 per axis)."""
@@ -116,3 +147,33 @@ def rotation_is_clear(points: np.ndarray, angle: float, half_x: float, half_y: f
         if np.any((np.abs(x) <= half_x) & (np.abs(y) <= half_y)):
             return False
     return True
+
+
+def sweep_is_clear(points: np.ndarray, velocity: np.ndarray, turn: float, horizon: float,
+                   half_x: float, half_y: float, margin: float, steps: int = 5) -> bool:
+    """Whether driving the twist (velocity (2,), turn) for `horizon` seconds keeps the
+    points (robot frame) `margin` clear of the footprint, or at least no closer to it than
+    the closest is now: a robot already squeezed may move away, or slide along a wall it is
+    close to (each wall point ahead comes closer as it passes, the wall does not)."""
+    if len(points) == 0 or horizon <= 0.0 or (not np.any(velocity) and turn == 0.0):
+        return True
+    reach = math.hypot(half_x, half_y) + margin + float(np.hypot(*velocity)) * horizon
+    near = points[np.hypot(points[:, 0], points[:, 1]) <= reach]
+    if len(near) == 0:
+        return True
+    closest = float(_distance_to_box(near[:, 0], near[:, 1], half_x, half_y).min())
+    dt = horizon / steps
+    poses = np.empty((steps, 3))
+    x = y = a = 0.0
+    for k in range(steps):
+        # the pose after each step of the constant twist (midpoint heading: exact enough at 5 steps)
+        mid = a + 0.5 * turn * dt
+        x += (math.cos(mid) * velocity[0] - math.sin(mid) * velocity[1]) * dt
+        y += (math.sin(mid) * velocity[0] + math.cos(mid) * velocity[1]) * dt
+        a += turn * dt
+        poses[k] = (x, y, a)
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    dx, dy = near[None, :, 0] - poses[:, 0, None], near[None, :, 1] - poses[:, 1, None]
+    # the points as seen from each pose, and how close they come
+    later = float(_distance_to_box(c * dx + s * dy, -s * dx + c * dy, half_x, half_y).min())
+    return not (later < margin and later < closest - 1e-3)

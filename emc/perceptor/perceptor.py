@@ -15,8 +15,6 @@ Modes:
 from __future__ import annotations
 
 import math
-from collections import deque
-
 import numpy as np
 
 from emc.config import Config
@@ -25,8 +23,9 @@ from emc.perceptor import localize
 from emc.perceptor.features import identify
 from emc.perceptor.hospital_map import off_doorways, seen_open, shut_doorways
 from emc.perceptor.locate import locate, odometry_pose
+from emc.perceptor.memory import Memory, recalled, remember, with_hidden_side
 from emc.perceptor.merge import is_confirmed, merge
-from emc.perceptor.proximity import close_proximity, in_blind_sector, remembered_walls, scan_points
+from emc.perceptor.proximity import close_proximity, remembered_walls, scan_points
 from emc.perceptor.scan import fit_walls
 from emc.perceptor.types import LocalMap
 from emc.world_model import Mode, Status, WorldModel
@@ -40,7 +39,7 @@ class Perceptor:
         self._fit_heading: float | None = None    # heading at the last fit attempt
         self._scans = 0
         self._points = np.empty((0, 2))          # this scan's valid beams, robot frame
-        self._recent: deque[tuple[float, np.ndarray]] = deque()  # (time, zero-frame points) of recent scans
+        self._memory = Memory()                  # clutter seen and now behind the robot (zero frame)
         self._map_walls: np.ndarray | None = None  # the global map's walls and cabinets (S, 2, 2)
 
     def step(self, world: WorldModel) -> None:
@@ -86,41 +85,46 @@ class Perceptor:
                              self.config.features, world.rejected_doors)
         world.local_map = local
 
-    def _recent_behind(self, world: WorldModel) -> np.ndarray:
-        """Points seen in the last `memory_time` seconds (kept in the zero frame) that are now
-        near the robot and in the laser's blind sector: a box, a shut door or a person that
-        the robot turned its back on is still there."""
+    def _recent_behind(self, world: WorldModel, radius: float) -> np.ndarray:
+        """Clutter seen before and now in the laser's blind sector, within `radius`: a box, a
+        shut door or a person that the robot turned its back on is still there. Points on
+        the global map's walls are left to the map once the robot is fitted on it; the rest
+        is remembered with its hidden side."""
         p = self.config.perceptor
-        near = self._points[np.hypot(self._points[:, 0], self._points[:, 1]) < p.proximity_radius + p.memory_reach]
-        self._recent.append((world.time, world.pose.transform_points(near[:: p.memory_stride])))
-        while self._recent and world.time - self._recent[0][0] > p.memory_time:
-            self._recent.popleft()
-        points = world.pose.inverse().transform_points(np.concatenate([pts for _, pts in self._recent]))
-        near = np.hypot(points[:, 0], points[:, 1]) <= p.proximity_radius
-        return points[near & in_blind_sector(points, world.laser)]
+        reach = radius + p.memory_reach
+        seen = self._points[np.hypot(self._points[:, 0], self._points[:, 1]) < reach][:: p.memory_stride]
+        if world.map_from_zero is not None and len(seen):
+            on_map = self._distance_field(world).lookup(world.map_pose.transform_points(seen)) < p.memory_off_map
+            seen = seen[~on_map]
+        seen = with_hidden_side(seen, p.memory_depth, p.memory_depth_step)
+        self._memory = remember(self._memory, world.pose, world.laser, seen, world.time, reach, p.memory_max_age)
+        return recalled(self._memory, world.pose, world.laser, radius)
 
     def _remember_behind(self, world: WorldModel) -> None:
-        """Known walls in the laser's blind sector join the proximity region: the global
-        map's once fitted, else the confirmed walls of the local map; and so do the points
-        seen a moment ago that are now behind the robot."""
+        """The surroundings (for the planner) and the proximity region (for the drive): this
+        scan's points, and in the laser's blind sector the known walls (the global map's once
+        fitted, else the confirmed walls of the local map) and, on the global map, the
+        clutter seen a moment ago that is now behind the robot."""
+        p = self.config.perceptor
+        radius = p.surroundings_radius
+        parts = [close_proximity(self._points, radius)]
         if world.global_map is not None:
             # only where there is clutter the map does not know (boxes, people, shut doors): in
             # an escape room the local map's walls cover the blind sector, and smeared memories
             # of them (odometry lags a scan by up to one reading) would crowd a 0.55 m corridor
-            world.proximity = np.concatenate((world.proximity, self._recent_behind(world)))
+            parts.append(self._recent_behind(world, radius))
+        segments = None
         if world.map_from_zero is not None:
             segments, to_robot = self._map_segments(world), world.map_pose.inverse()
         elif world.local_map is not None:
             confirmed = [w for w in world.local_map.walls if is_confirmed(w, self.config.merge)]
-            if not confirmed:
-                return
-            segments, to_robot = np.array([[w.start, w.end] for w in confirmed]), world.pose.inverse()
-        else:
-            return
-        robot_frame = to_robot.transform_points(segments.reshape(-1, 2)).reshape(-1, 2, 2)
-        behind = remembered_walls(robot_frame, world.laser, self.config.perceptor.proximity_radius,
-                                  self.config.perceptor.memory_spacing)
-        world.proximity = np.concatenate((world.proximity, behind))
+            if confirmed:
+                segments, to_robot = np.array([[w.start, w.end] for w in confirmed]), world.pose.inverse()
+        if segments is not None:
+            robot_frame = to_robot.transform_points(segments.reshape(-1, 2)).reshape(-1, 2, 2)
+            parts.append(remembered_walls(robot_frame, world.laser, radius, p.memory_spacing))
+        world.surroundings = np.concatenate(parts)
+        world.proximity = close_proximity(world.surroundings, p.proximity_radius)
 
     # ------------------------------------------------------------------ global map
     def _map_segments(self, world: WorldModel) -> np.ndarray:
@@ -185,3 +189,4 @@ class Perceptor:
             opened = seen_open(world.map_pose, doors, world.laser.angles(), world.laser.ranges.astype(float),
                                p.door_open_depth)
             world.shut_doors = (world.shut_doors | shut) - (opened - shut)
+            world.doors_seen_shut |= shut

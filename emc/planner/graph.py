@@ -5,7 +5,8 @@ can see with `clearance` and runs scipy's Dijkstra (distance cost) to the goal n
 out broken links. A link is broken by hand (`break_link`) or because something seen at run
 time crosses it (`break_links_crossing`: a shut door, an obstacle's extent); such segments are
 also remembered as obstacles for the temporary start's links, so a plan from right in front
-of a shut door does not lead straight through it. `reset_links` forgets all of it.
+of a shut door does not lead straight through it. `shut_doorway` does both for a doorway of
+the roadmap seen shut. `reset_links` forgets all of it.
 """
 from __future__ import annotations
 
@@ -38,16 +39,19 @@ class Graph:
         self.clearance = float(clearance)
         self.broken: set[tuple[int, int]] = set()
         self.blocked: list[np.ndarray] = []        # segments seen crossing links, (2, 2) each
+        self.shut: set[int] = set()                # roadmap doorways seen shut since the last reset
         self._pairs = {_pair(i, j): k for k, (i, j) in enumerate(self.links)}
         self._length = np.linalg.norm(self.nodes[self.links[:, 1]] - self.nodes[self.links[:, 0]], axis=1)
 
     # ------------------------------------------------------------------ planning
 
     def obstacles(self) -> np.ndarray:
-        """The walls plus every segment break_links_crossing was given since the last reset."""
-        if not self.blocked:
+        """The walls plus every segment break_links_crossing was given and every doorway seen
+        shut since the last reset."""
+        seen = self.blocked + [self.roadmap.doors[d] for d in sorted(self.shut)]
+        if not seen:
             return self.walls
-        return np.concatenate([self.walls, np.array(self.blocked, dtype=float).reshape(-1, 2, 2)])
+        return np.concatenate([self.walls, np.array(seen, dtype=float).reshape(-1, 2, 2)])
 
     def start_links(self, start_xy: np.ndarray) -> tuple[np.ndarray, float]:
         """The nodes the temporary start at start_xy links to, and the clearance that took.
@@ -124,6 +128,15 @@ class Graph:
             raise ValueError(f"nodes {i} and {j} are not linked")
         self.broken.add(pair)
 
+    def shut_doorway(self, door: int) -> None:
+        """A doorway of the roadmap (an index into roadmap.doors) is shut: break the links
+        through it and keep the temporary start's links out of it, until reset_links."""
+        if not 0 <= int(door) < len(self.roadmap.doors):
+            raise IndexError(f"doorway {door} does not exist ({len(self.roadmap.doors)} doorways)")
+        for link in self.roadmap.door_links.get(int(door), []):
+            self.broken.add(_pair(*self.links[link]))
+        self.shut.add(int(door))
+
     def break_links_crossing(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> list[tuple[int, int]]:
         """Break every link whose segment crosses (or comes within `margin` of) segment ab: a
         shut door seen by the laser, or an obstacle's extent. Returns the links this broke that
@@ -147,3 +160,4 @@ class Graph:
         """Every link usable again; the remembered blocking segments are forgotten."""
         self.broken.clear()
         self.blocked.clear()
+        self.shut.clear()

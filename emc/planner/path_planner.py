@@ -32,6 +32,7 @@ from emc.drive.potential_field import free_distance
 from emc.geometry import FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y, Pose, wrap_angle
 from emc.perceptor.types import Exit
 from emc.planner import escape as geo
+from emc.perceptor.memory import with_hidden_side
 from emc.planner.graph import Graph
 from emc.planner.roadmap import build_roadmap, cabinet_visit_pose
 from emc.world_model import Mode, Status, WorldModel
@@ -41,6 +42,7 @@ ROTATE_LEAD = 1.0  # rad: the rotate target stays this far ahead, so the turn go
 
 
 DIAGONAL = math.pi / 4  # travel at 45° to the heading: with per-axis caps, 0.71 m/s instead of 0.5
+DETOUR_START_OFFSET = 0.3  # m: a detour's legs start at most about this far from where the robot stands
 
 
 class PathPlanner:
@@ -54,6 +56,9 @@ class PathPlanner:
         self._from_node: int | None = None       # the node last passed (None: from the start spot)
         self._resets = 0                         # resets in a row without reaching a cabinet
         self._detour: list[np.ndarray] = []      # waypoints round something that moves
+        self._retreating = False                 # the detour goes back the way the robot came
+        self._trail: list[np.ndarray] = []       # where the robot drove on the map, newest last
+        self._leg_broken: set[tuple[int, int]] = set()  # links broken on the way to this cabinet
         self._turned = 0.0
         self._last_heading: float | None = None
         self._explore: Pose | None = None
@@ -69,6 +74,7 @@ class PathPlanner:
             self._build_graph(world)
         if self.graph is not None:
             self._break_shut_doors(world)
+            self._extend_trail(pose)
         if mode in self._hospital_modes:
             self._hospital_modes[mode](self, world, pose)
         elif mode == Mode.PP_MODE_ROTATE:
@@ -93,9 +99,7 @@ class PathPlanner:
 
     def _break_shut_doors(self, world: WorldModel) -> None:
         for door in world.shut_doors:
-            for link in self.graph.roadmap.door_links.get(door, []):
-                i, j = (int(v) for v in self.graph.roadmap.links[link])
-                self.graph.break_link(i, j)
+            self.graph.shut_doorway(door)
         world.broken_links = set(self.graph.broken)
 
     def _plan(self, world: WorldModel, pose: Pose) -> None:
@@ -140,6 +144,7 @@ class PathPlanner:
         elif self._index == last and self._arrived(world.next_node, pose):
             world.planner_status = Status.STATE_DONE
             self._resets = 0
+            self._leg_broken = set()
         else:
             world.planner_status = Status.STATE_BUSY
 
@@ -180,21 +185,27 @@ class PathPlanner:
     def _break_links(self, world: WorldModel, pose: Pose) -> None:
         """The robot could not get past: break the link it was on, and any link through the
         obstacle just ahead of it (the link to the next node when it came from the start spot).
-        STATE_ERROR when nothing new could be broken: the way is blocked by something that
-        moves (a person waiting for the robot), and the robot should give way instead."""
+        STATE_ERROR when nothing new could be broken, or when this link was broken before on
+        the way to this cabinet (the links were reset since, and the robot came back to the
+        same blockage): the way is blocked by something that moves (a person waiting for the
+        robot), and the robot should give way instead."""
         before = set(self.graph.broken)
+        again = False
         if self._route:
             target = self._route[self._index]
-            if self._from_node is not None and (min(self._from_node, target), max(self._from_node, target)) \
-                    not in self.graph.broken:
-                self.graph.break_link(self._from_node, target)
+            if self._from_node is not None:
+                pair = (min(self._from_node, target), max(self._from_node, target))
+                again = pair in self._leg_broken
+                if pair not in self.graph.broken:
+                    self.graph.break_link(self._from_node, target)
+                self._leg_broken.add(pair)
             here = np.array((pose.x, pose.y))
             ahead = self.graph.roadmap.nodes[target] - here
             reach = min(float(np.hypot(*ahead)), self.config.hospital.block_reach)
             if reach > 1e-6:
                 self.graph.break_links_crossing(here, here + ahead / np.hypot(*ahead) * reach)
         world.broken_links = set(self.graph.broken)
-        world.planner_status = Status.STATE_DONE if self.graph.broken != before else Status.STATE_ERROR
+        world.planner_status = Status.STATE_DONE if self.graph.broken != before and not again else Status.STATE_ERROR
 
     def _reset_links(self, world: WorldModel, pose: Pose) -> None:
         """Open every broken link again, but the doorways seen shut; the second reset in a
@@ -217,9 +228,12 @@ class PathPlanner:
         while len(self._detour) > 1 and np.hypot(*(self._detour[0] - here)) < self.config.hospital.pass_radius / 2:
             self._detour.pop(0)
         goal = self._detour[0]
-        heading = pose.a if len(self._detour) > 1 else float(wrap_angle(
-            math.atan2(*(self._detour[0] - here)[::-1]) - DIAGONAL)) if np.hypot(*(self._detour[0] - here)) > 0.2 else pose.a
-        world.next_node = Pose(float(goal[0]), float(goal[1]), pose.a if len(self._detour) > 1 else heading)
+        travel = float(wrap_angle(math.atan2(*(goal - here)[::-1]) - DIAGONAL)) \
+            if np.hypot(*(goal - here)) > 0.2 else pose.a
+        # passing, the robot keeps facing the way it was going (what it passes stays in view);
+        # going back, it faces where it goes
+        heading = travel if self._retreating or len(self._detour) == 1 else pose.a
+        world.next_node = Pose(float(goal[0]), float(goal[1]), heading)
         world.destination = Pose(float(self._detour[-1][0]), float(self._detour[-1][1]), world.next_node.a)
         world.path = [Pose(float(p[0]), float(p[1]), world.next_node.a) for p in self._detour]
         reached = len(self._detour) == 1 and np.hypot(*(goal - here)) < 0.1
@@ -235,32 +249,85 @@ class PathPlanner:
             else np.array((math.cos(pose.a), math.sin(pose.a)))
         ahead = ahead / max(float(np.hypot(*ahead)), 1e-9)
         side = np.array((-ahead[1], ahead[0]))
-        points = pose.transform_points(world.proximity) - here if len(world.proximity) else np.empty((0, 2))
+        # what is in the way goes on behind the face the laser sees (a person is round)
+        near = with_hidden_side(world.surroundings, self.config.perceptor.memory_depth,
+                                self.config.perceptor.memory_depth_step)
+        points = pose.transform_points(near) - here if len(near) else np.empty((0, 2))
         along, lateral = points @ ahead, points @ side
         blockers = (along > 0.0) & (along < 1.0) & (np.abs(lateral) < 0.6)
         to_robot = pose.inverse()
+        # how far a run from near the robot is vouched for by what it sees (the surroundings
+        # reach that far from the robot, a move starts up to a few decimetres off it)
+        seen_reach = self.config.perceptor.surroundings_radius - DETOUR_START_OFFSET
 
-        def room(direction: np.ndarray) -> float:  # free run along a map-frame direction
+        def room(direction: np.ndarray, start: np.ndarray = np.zeros(2)) -> float:
+            """Free run along a map-frame direction, from here moved by `start` (map frame,
+            same heading)."""
             d = to_robot.transform_points((here + direction)[None])[0]
-            return geo_free(world.proximity, d / max(float(np.hypot(*d)), 1e-9), self.config.drive.guard_margin)
+            offset = to_robot.transform_points((here + start)[None])[0]
+            return geo_free(near - offset, d / max(float(np.hypot(*d)), 1e-9),
+                            self.config.drive.guard_margin, seen_reach)
 
-        clearance = self.config.hospital.pass_clearance
+        hospital = self.config.hospital
+        clearance = hospital.pass_clearance
+        self._retreating = False
         if np.any(blockers):
-            options = []
-            for sign in (1.0, -1.0):
-                extent = float(np.max(sign * lateral[blockers]))   # how far the obstacle reaches to that side
-                shift = max(extent + clearance, 0.0)
-                if room(sign * side) >= shift + 0.05:
-                    options.append((shift, sign))
-            if options:
-                shift, sign = min(options)
-                past = float(np.max(along[blockers])) + clearance + 0.3
-                first = here + sign * side * shift
-                return [first, first + ahead * past]
+            # across first, clear of what is ahead; when the robot is too close to it to move
+            # across (its own corners would sweep into it), back off a little first; then
+            # along, past it, if nothing else (a box beside a person) is in the way there
+            backs = hospital.pass_back_step * np.arange(hospital.pass_back_steps + 1)
+            behind = room(-ahead)
+            for back in backs[backs <= behind - 0.05]:
+                start = -ahead * back
+                past = float(np.max(along[blockers])) + clearance + 0.3 + back
+                options = []
+                for sign in (1.0, -1.0):
+                    extent = float(np.max(sign * lateral[blockers]))   # how far the obstacle reaches to that side
+                    shift = max(extent + clearance, 0.0)
+                    across = start + sign * side * shift
+                    if room(sign * side, start) >= shift + 0.05 and \
+                            room(ahead, across) >= min(past, seen_reach) - 0.05:
+                        options.append((shift, sign))
+                if options:
+                    shift, sign = min(options)
+                    first = here + start + sign * side * shift
+                    return ([here + start] if back > 0 else []) + [first, first + ahead * past]
+            retreat = self._retreat_points(here, hospital.give_way_retreat)
+            if retreat:
+                # no way past: go back the way the robot came, far enough that whoever waits for
+                # it walks on, and try again from there
+                self._retreating = True
+                return retreat
         left, right = room(side), room(-side)
         sign = 1.0 if left >= right else -1.0
-        step = min(self.config.hospital.give_way_step, max(left, right) - 0.05)
+        step = min(hospital.give_way_step, max(left, right) - 0.05)
         return [here + sign * side * max(step, 0.0) - ahead * 0.1]
+
+    def _extend_trail(self, pose: Pose) -> None:
+        """Drop a breadcrumb every trail_spacing metres driven on the map."""
+        here = np.array((pose.x, pose.y))
+        h = self.config.hospital
+        if not self._trail or np.hypot(*(here - self._trail[-1])) >= h.trail_spacing:
+            self._trail.append(here)
+            if len(self._trail) > h.trail_length:
+                self._trail.pop(0)
+
+    def _retreat_points(self, here: np.ndarray, distance: float) -> list[np.ndarray]:
+        """Breadcrumbs back along the trail until one is `distance` metres from here (straight
+        line), skipping the loops of a robot that went to and fro: from each crumb on, the
+        oldest crumb near it is next. Empty when the trail does not lead that far."""
+        if not self._trail:
+            return []
+        crumbs = np.array(self._trail)
+        near = 1.5 * self.config.hospital.trail_spacing
+        points, i = [], len(crumbs) - 1
+        while i > 0:
+            close = np.flatnonzero(np.hypot(*(crumbs[:i] - crumbs[i]).T) < near)
+            i = int(close[0]) if len(close) else i - 1
+            points.append(crumbs[i])
+            if np.hypot(*(crumbs[i] - here)) >= distance:
+                return points
+        return []
 
     _hospital_modes = {
         Mode.PP_MODE_PLAN: _plan,
@@ -347,7 +414,8 @@ class PathPlanner:
         world.planner_status = Status.STATE_DONE if past else Status.STATE_BUSY
 
 
-def geo_free(points: np.ndarray, direction: np.ndarray, margin: float) -> float:
+def geo_free(points: np.ndarray, direction: np.ndarray, margin: float, cap: float) -> float:
     """How far the footprint, grown by `margin`, may translate along a unit direction
-    (robot frame) before it meets one of the points, capped at 1 m."""
-    return min(1.0, free_distance(points, direction, FOOTPRINT_HALF_X + margin, FOOTPRINT_HALF_Y + margin))
+    (robot frame) before it meets one of the points, capped at `cap` (as far as the points
+    are known to reach)."""
+    return min(cap, free_distance(points, direction, FOOTPRINT_HALF_X + margin, FOOTPRINT_HALF_Y + margin))

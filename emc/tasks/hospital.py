@@ -126,4 +126,5 @@ class HospitalTaskManager(TableTaskManager):
         pose = world.map_pose
         where = "not localised" if pose is None else f"at ({pose.x:.2f}, {pose.y:.2f}, {pose.a:+.2f})"
         return (f"{where}, cabinet {world.current_cabinet}, still to visit {world.cabinets_to_visit}, "
-                f"broken links {sorted(world.broken_links)}, shut doors {sorted(world.shut_doors)}")
+                f"broken links {sorted(world.broken_links)}, shut doors {sorted(world.shut_doors)} "
+                f"(seen shut at some time: {sorted(world.doors_seen_shut)})")

@@ -23,6 +23,10 @@ from sim.hospital_bound import hospital_bound
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def _seconds(t) -> str:
+    return "never" if t is None else f"{t:.2f} s"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--world", default=str(ROOT / "maps" / "hospital_2019.json"))
@@ -39,7 +43,7 @@ def main() -> None:
         loc = r["localization"]
         rows.append((seed, r, trial.model.fit_time))
         print(f"  seed {seed}: {r['reason']:<8} t={r['sim_time_s']:6.1f} s  ratio={r['sim_time_s'] / bound['bound_s']:.2f}  "
-              f"collisions={r['collisions']}  visited={r['visited']}  fit at t={trial.model.fit_time}  "
+              f"collisions={r['collisions']}  visited={r['visited']}  fit at t={_seconds(trial.model.fit_time)}  "
               f"loc mean {(loc['mean_pos_err_m'] or math.nan) * 100:.1f} cm / "
               f"{math.degrees(loc['mean_heading_err_rad'] or math.nan):.2f} deg, max "
               f"{(loc['max_pos_err_m'] or math.nan) * 100:.1f} cm / {math.degrees(loc['max_heading_err_rad'] or math.nan):.2f} deg  "

@@ -69,8 +69,10 @@ class DistanceField:
         v = (pts[:, 1] - self.origin[1]) / self.resolution
         with np.errstate(invalid="ignore"):
             inside = (u >= 0.0) & (u < w - 1) & (v >= 0.0) & (v < h - 1)
-        j0 = np.clip(np.nan_to_num(u), 0, w - 2).astype(np.intp)
-        i0 = np.clip(np.nan_to_num(v), 0, h - 2).astype(np.intp)
+        # non-finite points read OUTSIDE below; any cell will do for them meanwhile
+        # (np.where is several times cheaper than np.nan_to_num on these small arrays)
+        j0 = np.clip(np.where(np.isfinite(u), u, 0.0), 0, w - 2).astype(np.intp)
+        i0 = np.clip(np.where(np.isfinite(v), v, 0.0), 0, h - 2).astype(np.intp)
         fu = u - j0
         fv = v - i0
         flat = self.distance.ravel()

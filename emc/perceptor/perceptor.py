@@ -6,8 +6,9 @@ Modes:
   scan (laser → walls), merge (into the local map), and then
   - with no global map (escape): identify corners, doors and the exit;
   - once fitted on the global map (hospital): align against it, and spot shut doorways.
-  The proximity region also holds points of known walls behind the robot, where the
-  laser is blind.
+  The proximity region (for the drive) and the wider surroundings (for the planner) also
+  hold, behind the robot where the laser is blind, points of known walls and, on the
+  global map, the clutter the laser saw there before (perceptor/memory.py).
 - PC_MODE_FIT: as MODE_EXECUTE, and fit the robot on the global map from the scans
   gathered so far (the robot turns meanwhile); STATE_DONE once the fit is good and unique.
 - MODE_IDLE, MODE_DISABLE: the world model is left as it is.
@@ -15,6 +16,7 @@ Modes:
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
 from emc.config import Config

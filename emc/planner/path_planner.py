@@ -74,7 +74,8 @@ class PathPlanner:
             self._build_graph(world)
         if self.graph is not None:
             self._break_shut_doors(world)
-            self._extend_trail(pose)
+            if world.map_pose is not None:  # the trail is in the map frame: only once fitted
+                self._extend_trail(pose)
         if mode in self._hospital_modes:
             self._hospital_modes[mode](self, world, pose)
         elif mode == Mode.PP_MODE_ROTATE:
@@ -221,7 +222,8 @@ class PathPlanner:
     def _give_way(self, world: WorldModel, pose: Pose, entered: bool) -> None:
         """Something that moves stands in the way (a person waits for the robot as the robot
         waits for them): pass it on the side with room — first across, clear of what is
-        ahead, then along, past it — or, when neither side has room, step aside."""
+        ahead, then along, past it — or, when it cannot be passed, go back along the trail,
+        or, with no trail to go back on, step aside."""
         if entered or not self._detour:
             self._detour = self._detour_points(world, pose)
         here = np.array((pose.x, pose.y))
@@ -244,6 +246,8 @@ class PathPlanner:
             world.planner_status = Status.STATE_BUSY
 
     def _detour_points(self, world: WorldModel, pose: Pose) -> list[np.ndarray]:
+        """The waypoints (map frame) of the way round what blocks the robot on its way to
+        world.next_node; sets _retreating when they lead back along the trail."""
         here = np.array((pose.x, pose.y))
         ahead = (np.array((world.next_node.x, world.next_node.y)) - here) if world.next_node is not None \
             else np.array((math.cos(pose.a), math.sin(pose.a)))

@@ -54,7 +54,6 @@ class PathPlanner:
         self._route: list[int] = []              # node indices of the path being followed
         self._index = 0                          # the next node's position in _route
         self._from_node: int | None = None       # the node last passed (None: from the start spot)
-        self._resets = 0                         # resets in a row without reaching a cabinet
         self._detour: list[np.ndarray] = []      # waypoints round something that moves
         self._retreating = False                 # the detour goes back the way the robot came
         self._trail: list[np.ndarray] = []       # where the robot drove on the map, newest last
@@ -144,7 +143,6 @@ class PathPlanner:
             world.planner_status = Status.STATE_ERROR
         elif self._index == last and self._arrived(world.next_node, pose):
             world.planner_status = Status.STATE_DONE
-            self._resets = 0
             self._leg_broken = set()
         else:
             world.planner_status = Status.STATE_BUSY
@@ -186,37 +184,38 @@ class PathPlanner:
     def _break_links(self, world: WorldModel, pose: Pose) -> None:
         """The robot could not get past: break the link it was on, and any link through the
         obstacle just ahead of it (the link to the next node when it came from the start spot).
-        STATE_ERROR when nothing new could be broken, or when this link was broken before on
-        the way to this cabinet (the links were reset since, and the robot came back to the
-        same blockage): the way is blocked by something that moves (a person waiting for the
+        STATE_ERROR when nothing new could be broken, or only links broken before on the way
+        to this cabinet (the links were reset since, and the robot came back to the same
+        blockage): the way is blocked by something that moves (a person waiting for the
         robot), and the robot should give way instead."""
         before = set(self.graph.broken)
-        again = False
         if self._route:
             target = self._route[self._index]
-            if self._from_node is not None:
-                pair = (min(self._from_node, target), max(self._from_node, target))
-                again = pair in self._leg_broken
-                if pair not in self.graph.broken:
-                    self.graph.break_link(self._from_node, target)
-                self._leg_broken.add(pair)
+            if self._from_node is not None and (min(self._from_node, target), max(self._from_node, target)) \
+                    not in self.graph.broken:
+                self.graph.break_link(self._from_node, target)
             here = np.array((pose.x, pose.y))
             ahead = self.graph.roadmap.nodes[target] - here
             reach = min(float(np.hypot(*ahead)), self.config.hospital.block_reach)
             if reach > 1e-6:
                 self.graph.break_links_crossing(here, here + ahead / np.hypot(*ahead) * reach)
+        newly = self.graph.broken - before
+        again = newly <= self._leg_broken   # nothing new, or all of it broken before on this leg
+        self._leg_broken |= newly
         world.broken_links = set(self.graph.broken)
-        world.planner_status = Status.STATE_DONE if self.graph.broken != before and not again else Status.STATE_ERROR
+        world.planner_status = Status.STATE_ERROR if again else Status.STATE_DONE
 
     def _reset_links(self, world: WorldModel, pose: Pose) -> None:
-        """Open every broken link again, but the doorways seen shut; the second reset in a
-        row forgets those too (a person standing in a doorway looks like a shut door)."""
-        self._resets += 1
+        """Open every broken link again, but the doorways seen shut; when even that leaves
+        no path to the cabinet, forget those too (a person standing in a doorway looks like a
+        shut door). A shut door is not forgotten just because a person blocked the way
+        elsewhere: the robot would go and look at it again."""
         self.graph.reset_links()
-        if self._resets >= 2:
-            world.shut_doors = set()
-            self._resets = 0
         self._break_shut_doors(world)
+        if world.shut_doors and self._route_to_cabinet(world, pose) is None:
+            world.shut_doors = set()
+            self.graph.reset_links()
+        world.broken_links = set(self.graph.broken)
         world.planner_status = Status.STATE_DONE
 
     def _give_way(self, world: WorldModel, pose: Pose, entered: bool) -> None:

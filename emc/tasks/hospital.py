@@ -10,8 +10,10 @@
     FOLLOW      execute       PP_MODE_FOLLOW       at the cabinet, facing it             → CABINET
                                                    blocked (a shut door, a box, a person)→ BREAK
     BREAK       execute       PP_MODE_BREAKLINKS   the link is broken                    → PLAN
-                                                   nothing new to break (a person waits) → GIVE_WAY
-    GIVE_WAY    execute       PP_MODE_EXPLORE      stepped aside                         → PLAN
+                                                   nothing new to break, or only what was
+                                                   broken before on this leg (a person
+                                                   waits)                                → GIVE_WAY
+    GIVE_WAY    execute       PP_MODE_EXPLORE      passed, gone back, or stepped aside   → PLAN
     RESET       execute       PP_MODE_RESETLINKS   every link open again                 → PLAN
     CABINET     execute       idle                 spoken, snapshot taken                → PLAN, or DONE
     ERROR       idle          idle                 the last resort: stop, tell the operator

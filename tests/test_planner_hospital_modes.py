@@ -1,0 +1,104 @@
+"""The path planner block's hospital modes on the 2019 map, one mode at a time: what a reset
+keeps (the doorways seen shut, unless they leave no path), when a blockage counts as a person
+to give way to (nothing new to break, or only links already broken on this leg), and the
+robot's trail (what a retreat goes back along)."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from emc.config import load_config
+from emc.geometry import Pose
+from emc.planner.path_planner import PathPlanner
+from emc.world_file import parse_map
+from emc.world_model import Mode, Status, WorldModel
+
+MAP_PATH = Path(__file__).resolve().parents[1] / "maps" / "hospital_2019.json"
+CONFIG = load_config()
+DOOR3, DOOR4 = 3, 4     # top-left room to the top corridor; the start room's only way out
+
+
+def world_at(pose: Pose, cabinet: int) -> WorldModel:
+    world = WorldModel(cabinets_to_visit=[cabinet], current_cabinet=cabinet)
+    world.global_map = parse_map(json.loads(MAP_PATH.read_text()), source=str(MAP_PATH), challenge="hospital")
+    world.pose = world.map_pose = pose
+    return world
+
+
+def step(planner: PathPlanner, world: WorldModel, mode: Mode) -> Status:
+    world.planner_mode = mode
+    planner.step(world)
+    return world.planner_status
+
+
+def test_a_reset_keeps_a_shut_door_while_there_is_a_way_round():
+    planner, world = PathPlanner(CONFIG), world_at(Pose(3.0, 5.6, math.pi), cabinet=2)
+    world.shut_doors = {DOOR3}
+    assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_DONE
+    for _ in range(3):   # resets in a row (a person blocking the hallway again and again)
+        assert step(planner, world, Mode.PP_MODE_RESETLINKS) == Status.STATE_DONE
+    assert world.shut_doors == {DOOR3}                                # still known shut ...
+    door_links = {tuple(sorted(map(int, planner.graph.roadmap.links[k])))
+                  for k in planner.graph.roadmap.door_links[DOOR3]}
+    assert door_links and door_links <= world.broken_links            # ... and its links still broken
+    assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_DONE
+    first = world.path[0]
+    assert first.x > 2.7, "the plan must not lead straight through the shut doorway (x = 2.7)"
+
+
+def test_a_reset_forgets_shut_doors_that_leave_no_path():
+    # door 4 shut: the start room has no way out; a person in the doorway looks just like that
+    planner, world = PathPlanner(CONFIG), world_at(Pose(5.0, 2.5, math.pi / 2), cabinet=0)
+    world.shut_doors = {DOOR4}
+    assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_ERROR   # no path
+    assert step(planner, world, Mode.PP_MODE_RESETLINKS) == Status.STATE_DONE
+    assert world.shut_doors == set() and world.broken_links == set()
+    assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_DONE
+
+
+def test_blocked_again_on_links_broken_before_on_this_leg_means_give_way():
+    # at the foot of the hallway, heading north to the top corridor (cabinet 3 is in the start
+    # room): what blocks the way just ahead crosses the link from door 2 to the hallway
+    planner, world = PathPlanner(CONFIG), world_at(Pose(3.3, 2.0, math.pi / 2), cabinet=3)
+    assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_DONE
+    assert step(planner, world, Mode.PP_MODE_FOLLOW) in (Status.STATE_BUSY, Status.STATE_DONE)
+    assert step(planner, world, Mode.PP_MODE_BREAKLINKS) == Status.STATE_DONE   # first time: replan
+    assert world.broken_links == {(4, 19)}
+    assert step(planner, world, Mode.PP_MODE_RESETLINKS) == Status.STATE_DONE
+    assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_DONE
+    # the same blockage again: the same links would break, so it is something that moves
+    assert step(planner, world, Mode.PP_MODE_BREAKLINKS) == Status.STATE_ERROR
+
+
+def test_the_trail_is_dropped_every_spacing_and_kept_to_its_length():
+    planner, world = PathPlanner(CONFIG), world_at(Pose(3.3, 0.8, math.pi / 2), cabinet=3)
+    h = CONFIG.hospital
+    step(planner, world, Mode.PP_MODE_PLAN)
+    for k in range(1, 400):                            # 1 cm steps north up the hallway: 4 m
+        world.pose = world.map_pose = Pose(3.3, 0.8 + 0.01 * k, math.pi / 2)
+        step(planner, world, Mode.PP_MODE_FOLLOW)
+    trail = np.array(planner._trail)
+    assert len(trail) <= h.trail_length
+    gaps = np.hypot(*np.diff(trail, axis=0).T)
+    assert np.all(gaps >= h.trail_spacing - 1e-9) and np.all(gaps < h.trail_spacing + 0.011)
+
+
+def test_the_retreat_goes_back_the_way_the_robot_came_skipping_its_loops():
+    planner = PathPlanner(CONFIG)
+    # north up the hallway, then to and fro three times around y = 3.0
+    path = [np.array((3.3, 1.0 + 0.2 * k)) for k in range(11)]
+    for _ in range(3):
+        path += [np.array((3.3, 2.8)), np.array((3.3, 3.0))]
+    planner._trail = path
+    here = np.array((3.3, 3.05))
+    back = planner._retreat_points(here, 1.5)
+    assert back, "a 2 m trail leads 1.5 m back"
+    assert np.hypot(*(back[-1] - here)) >= 1.5
+    assert len(back) <= 9, f"the loops must be skipped: {len(back)} waypoints"
+    ys = [p[1] for p in back]
+    assert ys == sorted(ys, reverse=True), "always further back, never to and fro"
+    assert planner._retreat_points(here, 5.0) == []    # the trail does not lead that far

@@ -338,10 +338,28 @@ def _check_ranges(config: Config) -> None:
         "sim.odometry_rate_hz": config.sim.odometry_rate_hz,
         "viz.pixels_per_metre": config.viz.pixels_per_metre,
         "viz.record_fps": config.viz.record_fps,
+        "perceptor.memory_max_age": config.perceptor.memory_max_age,
+        "perceptor.memory_depth_step": config.perceptor.memory_depth_step,
+        "drive.slide_directions": config.drive.slide_directions,
+        "hospital.pass_back_step": config.hospital.pass_back_step,
+        "hospital.give_way_retreat": config.hospital.give_way_retreat,
+        "hospital.trail_spacing": config.hospital.trail_spacing,
+        "hospital.trail_length": config.hospital.trail_length,
     }
     for key, value in positive.items():
         if not value > 0:
             raise ConfigError(f"{key}: must be positive, got {value}")
+    not_negative = {
+        "perceptor.memory_depth": config.perceptor.memory_depth,
+        "perceptor.memory_reach": config.perceptor.memory_reach,
+        "drive.slide_below": config.drive.slide_below,
+        "drive.slide_max_angle": config.drive.slide_max_angle,
+        "drive.blind_heading_error": config.drive.blind_heading_error,
+        "hospital.pass_back_steps": config.hospital.pass_back_steps,
+    }
+    for key, value in not_negative.items():
+        if not value >= 0:
+            raise ConfigError(f"{key}: must not be negative, got {value}")
 
 
 def replace(config: Config, section: str, **changes: Any) -> Config:

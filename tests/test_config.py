@@ -74,7 +74,11 @@ def test_a_wrong_type_is_named(tmp_path, text, key):
 
 
 @pytest.mark.parametrize("text,key", [("[loop]\nrate_hz = 0.0\n", "loop.rate_hz"),
-                                      ("[sim]\nphysics_dt = -0.01\n", "sim.physics_dt")])
+                                      ("[sim]\nphysics_dt = -0.01\n", "sim.physics_dt"),
+                                      ("[hospital]\ntrail_spacing = 0.0\n", "hospital.trail_spacing"),
+                                      ("[perceptor]\nmemory_depth = -0.1\n", "perceptor.memory_depth"),
+                                      ("[perceptor]\nsurroundings_radius = 0.5\n",
+                                       "perceptor.surroundings_radius")])
 def test_a_non_positive_rate_or_step_is_named(tmp_path, text, key):
     with pytest.raises(ConfigError) as err:
         load_config(_write(tmp_path, text))

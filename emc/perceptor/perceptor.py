@@ -60,18 +60,19 @@ class Perceptor:
         status = Status.STATE_DONE if mode == Mode.MODE_INIT else Status.STATE_BUSY
         if world.laser_is_new:
             self._points = scan_points(world.laser)  # once per scan: every step below uses them
-            world.proximity = close_proximity(self._points, self.config.perceptor.proximity_radius)
             if mode in (Mode.MODE_EXECUTE, Mode.PC_MODE_FIT):
                 self._scans += 1
                 # on the global map the local map only shows what the robot sees: every few scans do
                 if world.map_from_zero is None or self._scans % self.config.perceptor.map_every == 0:
                     self._map(world)
-                self._remember_behind(world)
+                self._remember_behind(world)  # the proximity region and the surroundings
                 if world.global_map is not None:
                     if mode == Mode.PC_MODE_FIT and world.map_from_zero is None:
                         self._fit(world)
                     elif world.map_from_zero is not None:
                         self._align(world)
+            else:  # MODE_INIT: only this scan's points
+                world.proximity = close_proximity(self._points, self.config.perceptor.proximity_radius)
         if mode == Mode.PC_MODE_FIT:
             status = Status.STATE_DONE if world.map_from_zero is not None else Status.STATE_BUSY
         world.perceptor_status = status
@@ -87,7 +88,7 @@ class Perceptor:
                              self.config.features, world.rejected_doors)
         world.local_map = local
 
-    def _recent_behind(self, world: WorldModel, radius: float) -> np.ndarray:
+    def _clutter_behind(self, world: WorldModel, radius: float) -> np.ndarray:
         """Clutter seen before and now in the laser's blind sector, within `radius`: a box, a
         shut door or a person that the robot turned its back on is still there. Points on
         the global map's walls are left to the map once the robot is fitted on it; the rest
@@ -114,7 +115,7 @@ class Perceptor:
             # only where there is clutter the map does not know (boxes, people, shut doors): in
             # an escape room the local map's walls cover the blind sector, and smeared memories
             # of them (odometry lags a scan by up to one reading) would crowd a 0.55 m corridor
-            parts.append(self._recent_behind(world, radius))
+            parts.append(self._clutter_behind(world, radius))
         segments = None
         if world.map_from_zero is not None:
             segments, to_robot = self._map_segments(world), world.map_pose.inverse()

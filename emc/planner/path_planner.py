@@ -30,9 +30,9 @@ import numpy as np
 from emc.config import Config
 from emc.drive.potential_field import free_distance
 from emc.geometry import FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y, Pose, wrap_angle
+from emc.perceptor.memory import with_hidden_side
 from emc.perceptor.types import Exit
 from emc.planner import escape as geo
-from emc.perceptor.memory import with_hidden_side
 from emc.planner.graph import Graph
 from emc.planner.roadmap import build_roadmap, cabinet_visit_pose
 from emc.world_model import Mode, Status, WorldModel

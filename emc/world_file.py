@@ -19,16 +19,20 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from emc.free_space import FreeRegion, free_region
 from emc.geometry import Pose
+from emc.segments import segment_distance
 
 CHALLENGES = ("escape", "hospital")
 MAP_KEYS = ("points", "walls", "cabinets", "doors", "start_area", "start", "nodes", "nodelinks", "scenario")
-SCENARIO_KEYS = ("start", "closed_doors", "objects", "people", "finish_line", "laser", "odometry",
+SCENARIO_KEYS = ("start", "closed_doors", "request_doors", "objects", "people", "finish_line", "laser", "odometry",
                  "time_limit", "faults", "footprint")
 FAULT_KEYS = ("laser_dropout", "laser_invalid", "odometry_jump", "close_door", "block")
 DEFAULT_TIME_LIMIT = {"escape": 300.0, "hospital": 600.0}
 # The PICO outline as the 2019 simulator drew it (robot frame, x forward).
 DEFAULT_FOOTPRINT = np.array([[-0.1, -0.2], [0.1, -0.2], [0.1, 0.2], [-0.1, 0.2]])
+FREE_RADIUS = 0.1        # m: the disc whose reach is the free region (half the footprint's short side)
+FREE_RESOLUTION = 0.025  # m: the raster it is flooded on (the course's heightmap pixel)
 
 
 class WorldFileError(ValueError):
@@ -149,6 +153,7 @@ class Faults:
 class Scenario:
     start: Pose
     closed_doors: tuple[int, ...]
+    request_doors: tuple[int, ...]      # shut at the start; open when asked from in front
     objects: tuple[np.ndarray, ...]     # convex polygons (k, 2), either winding
     people: tuple[Person, ...]
     finish_line: np.ndarray | None      # (2, 2)
@@ -184,16 +189,12 @@ def _centroid(poly: np.ndarray) -> np.ndarray:
     return np.array([((x + np.roll(x, -1)) * cross).sum(), ((y + np.roll(y, -1)) * cross).sum()]) / (6.0 * a)
 
 
-def _crossings(p: np.ndarray, segments: np.ndarray, direction: tuple[int, int]) -> int:
-    """How many segments an axis-aligned ray from p crosses (half-open rule at vertices)."""
-    if direction[0] == 0:  # vertical ray: swap axes and reuse the horizontal case
-        p, segments, direction = p[::-1], segments[:, :, ::-1], direction[::-1]
-    (x1, y1), (x2, y2) = segments[:, 0].T, segments[:, 1].T
-    straddles = (y1 > p[1]) != (y2 > p[1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_hit = x1 + (p[1] - y1) * (x2 - x1) / (y2 - y1)
-    ahead = (x_hit - p[0]) * direction[0] > 0
-    return int(np.count_nonzero(straddles & ahead))
+def _convex_contains(poly: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N,) bool: points (N, 2) inside or on the convex polygon (k, 2), either winding."""
+    edges = np.roll(poly, -1, axis=0) - poly
+    side = edges[None, :, 0] * (points[:, None, 1] - poly[None, :, 1]) \
+        - edges[None, :, 1] * (points[:, None, 0] - poly[None, :, 0])
+    return np.all(side >= -1e-12, axis=1) | np.all(side <= 1e-12, axis=1)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -373,8 +374,6 @@ def parse_map(data: dict, source: str = "<map>", challenge: str = "hospital") ->
                 r.fail("start", f"expected a list holding one polygon, got {data['start']!r}")
             segs = r.closed_chain(data["start"][0], "start[0]", points)
         start_area = points[segs[:, 0]]
-        if challenge == "hospital":
-            _check_inside_walls(r, key, start_area, points[walls])
 
     nodes = nodelinks = None
     if ("nodes" in data) != ("nodelinks" in data):
@@ -384,23 +383,34 @@ def parse_map(data: dict, source: str = "<map>", challenge: str = "hospital") ->
         nodes = r.xy_objects(data["nodes"], "nodes")
         nodelinks = r.segments(data["nodelinks"], "nodelinks", nodes, what="nodes")
 
-    return GlobalMap(points=_frozen(points), walls=_frozen(walls), cabinets=cabinets, doors=_frozen(doors),
+    gmap = GlobalMap(points=_frozen(points), walls=_frozen(walls), cabinets=cabinets, doors=_frozen(doors),
                      start_area=None if start_area is None else _frozen(start_area),
                      nodes=None if nodes is None else _frozen(nodes),
                      nodelinks=None if nodelinks is None else _frozen(nodelinks))
+    if challenge == "hospital" and start_area is not None:
+        _check_free_region(r, key, gmap)
+    return gmap
 
 
-def _check_inside_walls(r: _Reader, key: str, area: np.ndarray, wall_segs: np.ndarray) -> None:
-    """A hospital start area must lie inside the map: vertices in the walls' bounding box and the
-    centroid inside the outline by ray parity. Four axis rays are cast and one odd count suffices,
-    so a doorway gap in a hand-drawn outline cannot make an inside point look outside."""
-    flat = wall_segs.reshape(-1, 2)
-    lo, hi = flat.min(axis=0) - 1e-9, flat.max(axis=0) + 1e-9
-    if np.any(area < lo) or np.any(area > hi):
-        r.fail(key, "lies outside the walls")
-    c = _centroid(area)
-    if not any(_crossings(c, wall_segs, d) % 2 for d in ((1, 0), (-1, 0), (0, 1), (0, -1))):
-        r.fail(key, "lies outside the walls")
+def map_free_region(gmap: GlobalMap, area: np.ndarray) -> FreeRegion:
+    """Where a disc of radius FREE_RADIUS (half the footprint's short side) can go from
+    `area` among the map's walls and cabinets, doorways counted open (the contract's
+    "Thin and thick walls")."""
+    faces = [gmap.wall_segments()] + [gmap.points[c].reshape(-1, 2, 2) for c in gmap.cabinets]
+    return free_region(np.concatenate(faces).astype(float), area, FREE_RADIUS, FREE_RESOLUTION)
+
+
+def _check_free_region(r: _Reader, key: str, gmap: GlobalMap) -> None:
+    """A hospital's start area must be enclosed, and every cabinet's visit square reachable
+    from it, by reachability on a raster (ray parity is wrong for thick walls)."""
+    region = map_free_region(gmap, gmap.start_area)
+    if not region.region.any():
+        r.fail(key, f"no place in it is {FREE_RADIUS:g} m clear of the walls (it lies inside a wall or outside the map)")
+    if region.leaks:
+        r.fail(key, "its free region is not enclosed: it leaks out past the walls")
+    for i in range(len(gmap.cabinets)):
+        if not region.meets(gmap.cabinet_visit_square(i)):
+            r.fail(f"cabinets[{i}]", f"visit square not reachable from {key}")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -421,6 +431,12 @@ def _parse_scenario(r: _Reader, raw: Any, gmap: GlobalMap, challenge: str) -> Sc
     n_doors = len(gmap.doors)
     closed = tuple(r.index(d, f"scenario.closed_doors[{k}]", n_doors, "door")
                    for k, d in enumerate(r.items(s.get("closed_doors", []), "scenario.closed_doors")))
+
+    requested = tuple(r.index(d, f"scenario.request_doors[{k}]", n_doors, "door")
+                      for k, d in enumerate(r.items(s.get("request_doors", []), "scenario.request_doors")))
+    for k, d in enumerate(requested):
+        if d in closed:
+            r.fail(f"scenario.request_doors[{k}]", f"door {d} is in closed_doors too (a door is one or the other)")
 
     objects = []
     for k, o in enumerate(r.items(s.get("objects", []), "scenario.objects")):
@@ -451,11 +467,45 @@ def _parse_scenario(r: _Reader, raw: Any, gmap: GlobalMap, challenge: str) -> Sc
                           lo=0.0, lo_open=True)
     footprint = (r.convex_polygon(s["footprint"], "scenario.footprint") if "footprint" in s
                  else DEFAULT_FOOTPRINT.copy())
+    _check_start(r, start, footprint, gmap, closed + requested, objects, people,
+                 "start" in s and challenge == "hospital")
 
-    return Scenario(start=start, closed_doors=closed, objects=tuple(objects), people=tuple(people),
+    return Scenario(start=start, closed_doors=closed, request_doors=requested, objects=tuple(objects), people=tuple(people),
                     finish_line=finish_line, laser=_parse_laser(r, s.get("laser", {})),
                     odometry=_parse_odometry(r, s.get("odometry", {})), time_limit=time_limit,
                     faults=_parse_faults(r, s.get("faults", {}), n_doors), footprint=_frozen(footprint))
+
+
+def _check_start(r: _Reader, start: Pose, footprint: np.ndarray, gmap: GlobalMap, shut: tuple[int, ...],
+                 objects: list[np.ndarray], people: list[Person], in_region: bool) -> None:
+    """The robot's footprint at scenario.start overlaps nothing (walls, cabinets, shut doors,
+    objects, people where they start), and, when `in_region`, its centre lies in the start
+    area's free region: a start inside a thick wall or outside the map is refused."""
+    body = start.transform_points(footprint)
+    edges = np.stack((body, np.roll(body, -1, axis=0)), axis=1)
+    solids = [gmap.wall_segments(), *(gmap.points[c].reshape(-1, 2, 2) for c in gmap.cabinets),
+              gmap.door_segments()[list(shut)].reshape(-1, 2, 2),
+              *(np.stack((o, np.roll(o, -1, axis=0)), axis=1) for o in objects)]
+    faces = np.concatenate(solids).astype(float).reshape(-1, 2, 2)
+    where = "scenario.start"
+    if len(faces):
+        gap = segment_distance(edges[:, None, 0], edges[:, None, 1], faces[None, :, 0], faces[None, :, 1])
+        inside = _convex_contains(body, faces.reshape(-1, 2))
+        if gap.min() <= 0.0 or inside.any():
+            k = int(np.argmin(gap.min(axis=0))) if gap.min() <= 0.0 else int(np.flatnonzero(inside)[0]) // 2
+            r.fail(where, f"the robot's footprint there overlaps a face at ({faces[k, 0, 0]:g}, {faces[k, 0, 1]:g})-"
+                          f"({faces[k, 1, 0]:g}, {faces[k, 1, 1]:g})")
+        for o in objects:
+            if _convex_contains(o, body).any():
+                r.fail(where, "the robot's footprint there overlaps a scenario object")
+    for k, person in enumerate(people):
+        centre = person.path[0]
+        d = segment_distance(edges[:, 0], edges[:, 1], centre, centre).min()
+        if d < person.radius or _convex_contains(body, centre[None])[0]:
+            r.fail(where, f"the robot's footprint there overlaps scenario.people[{k}] where they start")
+    if in_region and gmap.start_area is not None:
+        if not map_free_region(gmap, gmap.start_area).contains(np.array([[start.x, start.y]]))[0]:
+            r.fail(where, f"({start.x:g}, {start.y:g}) lies outside the start area's free region")
 
 
 def _parse_laser(r: _Reader, raw: Any) -> LaserSpec:

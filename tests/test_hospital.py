@@ -274,5 +274,5 @@ def test_start_area_outside_the_walls_is_refused(tmp_path, capsys):
     assert max(data["points"][i]["y"] for i in start_points) < 0
     assert run_main(tmp_path, data, ["0", "1", "3"]) == 2
     err = capsys.readouterr().err
-    assert "start" in err and "outside the walls" in err, err
+    assert "start" in err and "not enclosed" in err, err
     assert not (tmp_path / "out" / "hospital_report.json").exists()

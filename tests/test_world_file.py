@@ -35,15 +35,17 @@ def _inside(p: np.ndarray, poly: np.ndarray) -> bool:
 
 
 def minimal() -> dict:
-    """A 4 m square room with a 1 m doorway in its right wall, one cabinet, a start area, a roadmap."""
+    """A 4 m square room with a 1 m doorway in its right wall into a 1 m alcove (a doorway
+    counts as open, so a door to nowhere would leak), one cabinet, a start area, a roadmap."""
     pts = [(0, 0), (4, 0), (4, 4), (0, 4),                 # 0-3 room corners
            (1.0, 3.6), (1.4, 3.6), (1.4, 4.0), (1.0, 4.0),  # 4-7 cabinet, front at y = 3.6
            (2, 1), (3, 1), (3, 2), (2, 2),                  # 8-11 start area
-           (4, 1.5), (4, 2.5)]                              # 12-13 doorway jambs
+           (4, 1.5), (4, 2.5),                              # 12-13 doorway jambs
+           (5, 1.5), (5, 2.5)]                              # 14-15 the alcove's far corners
     return {
         "_comment": "minimal valid hospital map",
         "points": [{"x": x, "y": y} for x, y in pts],
-        "walls": [[0, 1], [1, 12], [13, 2], [2, 3], [3, 0]],
+        "walls": [[0, 1], [1, 12], [13, 2], [2, 3], [3, 0], [12, 14], [14, 15], [15, 13]],
         "cabinets": [[[4, 5], [5, 6], [6, 7], [7, 4]]],
         "doors": [[12, 13]],
         "start_area": [[8, 9], [9, 10], [10, 11], [11, 8]],
@@ -179,7 +181,7 @@ def test_map_arrays_and_ignored_keys():
     m = parse_map(minimal(), SRC)
     assert isinstance(m, GlobalMap)
     assert m.points.dtype == float and m.walls.dtype.kind == "i"
-    assert m.wall_segments().shape == (5, 2, 2)
+    assert m.wall_segments().shape == (8, 2, 2)
     assert m.wall_segments()[1].tolist() == [[4.0, 0.0], [4.0, 1.5]]
     assert m.door_segments().tolist() == [[[4.0, 1.5], [4.0, 2.5]]]
     assert m.nodes.tolist() == [[2.5, 1.5], [1.2, 3.0]]  # "a" ignored
@@ -286,11 +288,11 @@ CASES = [
     ("point-no-y", _del("points", 3, "y"), "hospital", ["points[3]: missing key 'y'"]),
     ("point-not-object", _set(["points", 4], [1, 2]), "hospital", ["points[4]: expected an object"]),
     ("wall-out-of-range", _set(["walls", 1], [1, 72]), "hospital",
-     ["walls[1]: index 72 out of range (14 points)"]),
+     ["walls[1]: index 72 out of range (16 points)"]),
     ("wall-negative", _set(["walls", 0], [-1, 1]), "hospital", ["walls[0]: index -1 out of range"]),
     ("wall-same-index", _set(["walls", 2], [3, 3]), "hospital", ["walls[2]: zero-length"]),
     ("wall-same-coords", _both(lambda d: d["points"].append({"x": 0, "y": 0}),
-                               lambda d: d["walls"].append([0, 14])), "hospital", ["walls[5]: zero-length"]),
+                               lambda d: d["walls"].append([0, 16])), "hospital", ["walls[8]: zero-length"]),
     ("wall-not-pair", _set(["walls", 3], [1]), "hospital", ["walls[3]: expected an index pair"]),
     ("wall-float-index", _set(["walls", 4], [3, 0.0]), "hospital", ["walls[4]: expected an integer index"]),
     ("wall-bool-index", _set(["walls", 4], [True, 0]), "hospital", ["walls[4]: expected an integer index"]),
@@ -307,7 +309,7 @@ CASES = [
      ["cabinets[0][2]: index 99 out of range"]),
     ("cabinet-flat", _set(["cabinets", 0], [[1, 12], [12, 2], [2, 1]]), "hospital",
      ["cabinets[0]: encloses no area"]),
-    ("door-out-of-range", _set(["doors", 0], [12, 14]), "hospital", ["doors[0]: index 14 out of range"]),
+    ("door-out-of-range", _set(["doors", 0], [12, 16]), "hospital", ["doors[0]: index 16 out of range"]),
     ("door-zero-length", _set(["doors", 0], [12, 12]), "hospital", ["doors[0]: zero-length"]),
     ("start-and-start-area", _set(["start"], [[[8, 9], [9, 10], [10, 8]]]), "hospital",
      ["start: give start_area or start"]),
@@ -316,7 +318,7 @@ CASES = [
      "hospital", ["start: expected a list holding one polygon"]),
     ("start-area-out-of-box", _both(*(_set(["points", k], {"x": x, "y": y}) for k, (x, y) in
                                       zip(range(8, 12), [(5, 1), (6, 1), (6, 2), (5, 2)]))),
-     "hospital", ["start_area: lies outside the walls"]),
+     "hospital", ["start_area: its free region is not enclosed: it leaks out past the walls"]),
     ("nodes-without-links", _del("nodelinks"), "hospital", ["nodelinks: nodes and nodelinks come together"]),
     ("links-without-nodes", _del("nodes"), "hospital", ["nodes: nodes and nodelinks come together"]),
     ("nodelink-out-of-range", _set(["nodelinks", 0], [0, 2]), "hospital",
@@ -404,10 +406,10 @@ def test_rejections(edit, challenge, parts):
 
 
 def test_start_area_outside_an_l_shaped_outline():
-    """Inside the bounding box but outside the walls: caught by the parity test, with Group 2's key."""
+    """Inside the bounding box but outside the walls: its free region leaks, named with Group 2's key."""
     data = _finalmap()
     _outside_l(data)
-    with pytest.raises(WorldFileError, match=r"^maps/x\.json: start: lies outside the walls"):
+    with pytest.raises(WorldFileError, match=r"^maps/x\.json: start: its free region is not enclosed"):
         parse_world(data, SRC, "hospital")
     parse_map(data, SRC, "escape")  # escape maps are never checked for this
 

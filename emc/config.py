@@ -188,6 +188,9 @@ class HospitalConfig:
 @dataclass(frozen=True)
 class SimConfig:
     physics_dt: float
+    max_vx: float
+    max_vy: float
+    max_va: float
     max_acc_xy: float
     max_acc_a: float
     laser_rate_hz: float
@@ -219,6 +222,7 @@ class RoadmapConfig:
     gap_max_width: float
     gap_in_line_deg: float
     gap_merge_distance: float
+    resolution: float
 
 
 @dataclass(frozen=True)
@@ -332,6 +336,9 @@ def _check_ranges(config: Config) -> None:
         "merge.corner_radius": config.merge.corner_radius,
         "merge.end_noise": config.merge.end_noise,
         "sim.physics_dt": config.sim.physics_dt,
+        "sim.max_vx": config.sim.max_vx,
+        "sim.max_vy": config.sim.max_vy,
+        "sim.max_va": config.sim.max_va,
         "sim.max_acc_xy": config.sim.max_acc_xy,
         "sim.max_acc_a": config.sim.max_acc_a,
         "sim.laser_rate_hz": config.sim.laser_rate_hz,

@@ -15,13 +15,16 @@ from scipy.sparse.csgraph import connected_components
 
 from emc.config import RoadmapConfig, load_config
 from emc.planner.graph import Graph
-from emc.planner.roadmap import Roadmap, build_roadmap, inside_outline, map_obstacles
+from emc.planner.roadmap import Roadmap, build_roadmap, map_obstacles
+from emc.world_file import map_free_region
 from emc.world_file import parse_map, parse_world
 from sim.hospital_bound import hospital_bound, hospital_obstacles
 from sim.judge import is_visit, point_in_polygon, side_of_line
 
 MAP_PATH = Path(__file__).resolve().parents[1] / "maps" / "hospital_2019.json"
 CFG: RoadmapConfig = load_config().roadmap
+# the built roadmap checks clearance on a raster: up to half a cell's diagonal closer than exact
+RASTER_SLACK = 0.5 * 2 ** 0.5 * CFG.resolution + 1e-6
 START = np.array([5.0, 2.5])          # the centre of the 2019 start area (and the scenario's start)
 DOOR3 = 3                             # the top-left room's entrance from the top corridor, [39, 12]
 
@@ -211,18 +214,25 @@ def test_built_links_keep_clearance(name, request):
     walls = gmap.wall_segments().astype(float)
     obstacles = map_obstacles(gmap)
     own = np.minimum(_point_distance(rm.nodes, obstacles), CFG.clearance)
-    assert np.all(_point_distance(rm.nodes, walls) >= CFG.clearance - 1e-9)   # every node is clear of walls
-    assert np.all(inside_outline(rm.nodes, walls))
+    narrow = np.array([k == "narrow" for k in rm.kinds])
+    # every node is clear of the walls (a narrow node, in a passage too tight for that, by
+    # door_clearance) and reachable from the start area
+    node_need = np.where(narrow, CFG.door_clearance, CFG.clearance)
+    assert np.all(_point_distance(rm.nodes, walls) >= node_need - RASTER_SLACK)
+    assert np.all(map_free_region(gmap, gmap.start_area).contains(rm.nodes))
+    door_pairs = {tuple(sorted(p)) for p in rm.door_nodes.values()}
     for i, j in rm.links:
         p = _samples(rm.nodes[i], rm.nodes[j])
-        assert _point_distance(p, walls).min() >= CFG.clearance - 1e-6
+        tight = narrow[i] or narrow[j] or (min(i, j), max(i, j)) in door_pairs
+        link_need = CFG.door_clearance if tight else CFG.clearance
+        assert _point_distance(p, walls).min() >= link_need - RASTER_SLACK
         # cabinets: the full clearance, but near a cabinet node only the node's own distance
         d = _point_distance(p, obstacles)
-        need = np.full(len(p), CFG.clearance)
+        need = np.full(len(p), link_need)
         for end in (i, j):
-            near = np.linalg.norm(p - rm.nodes[end], axis=1) <= CFG.clearance
+            near = np.linalg.norm(p - rm.nodes[end], axis=1) <= link_need
             need[near] = np.minimum(need[near], own[end])
-        assert np.all(d >= need - 1e-6)
+        assert np.all(d >= need - RASTER_SLACK)
 
 
 @pytest.mark.parametrize("name", ["built", "gaps", "group2"])
@@ -233,11 +243,11 @@ def test_door_links_are_exactly_the_links_through_each_door(name, request):
         assert set(rm.door_links[d]) == through and through
 
 
-def test_inside_outline_on_the_2019_map(built):
+def test_free_region_on_the_2019_map(built):
     gmap, _ = built
-    walls = gmap.wall_segments().astype(float)
     pts = np.array([[1.25, 3.1], [3.5, 3.0], [5.5, 5.5], [0.4, 2.1], [5.5, 1.0], [4.4, 3.0], [-1.0, 3.0]])
-    assert inside_outline(pts, walls).tolist() == [True, True, True, False, False, False, False]
+    assert map_free_region(gmap, gmap.start_area).contains(pts).tolist() == [True, True, True, False, False,
+                                                                              False, False]
 
 
 def test_a_narrow_door_still_gets_its_link():

@@ -33,14 +33,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from scipy.spatial import cKDTree
+
 from emc.config import RoadmapConfig
+from emc.planner.free_roadmap import (ClearanceMap, candidate_links, clearance_map, narrow_nodes, open_nodes,
+                                      raster_links_clear)
 from emc.segments import min_point_distance, point_segment_distance, segment_distance
 from emc.world_file import GlobalMap
 
 TOL = 1e-9           # rounding slack on "keeps clearance"
 TOUCH = 1e-9         # segments closer than this touch (a link "crosses" a wall or a door)
 _CHUNK = 200_000     # segment pairs evaluated at once (bounds the temporary arrays)
-PUSH_MARGIN = 0.01   # m: a grid point pushed off a wall lands this much beyond the clearance
 DOOR_PUSH_STEP = 0.05  # m: a door-side node not clear at door_side_distance moves out by this
 SAME_POINT = 1e-6    # m: wall ends closer than this are the same point
 
@@ -119,28 +122,6 @@ def links_keep_clearance(a: np.ndarray, b: np.ndarray, obstacles: np.ndarray, cl
     return ok
 
 
-def inside_outline(points: np.ndarray, walls: np.ndarray) -> np.ndarray:
-    """(N,) bool: inside the map by ray parity, voted over the four axis rays (three of four
-    must be odd), so a gap in a hand-drawn outline that one ray slips through does not flip
-    the answer. The inside of a thick wall drawn as a closed outline counts as outside."""
-    points = np.asarray(points, dtype=float).reshape(-1, 2)
-    if len(walls) == 0:
-        return np.zeros(len(points), dtype=bool)
-    votes = np.zeros(len(points), dtype=int)
-    for axis in (0, 1):
-        other = 1 - axis
-        p_main, p_other = points[:, axis][:, None], points[:, other][:, None]
-        a_main, a_other = walls[None, :, 0, axis], walls[None, :, 0, other]
-        b_main, b_other = walls[None, :, 1, axis], walls[None, :, 1, other]
-        straddles = (a_other > p_other) != (b_other > p_other)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            hit = a_main + (p_other - a_other) * (b_main - a_main) / (b_other - a_other)
-        for sign in (1.0, -1.0):
-            count = np.count_nonzero(straddles & ((hit - p_main) * sign > 0), axis=1)
-            votes += count % 2
-    return votes >= 3
-
-
 def map_obstacles(gmap: GlobalMap) -> np.ndarray:
     """(K, 2, 2): every static face of the map: walls and cabinet edges (doors are not)."""
     segs = [gmap.wall_segments().astype(float)]
@@ -181,7 +162,7 @@ def cabinet_visit_pose(gmap: GlobalMap, i: int, depth: float) -> tuple[np.ndarra
 # Doorways in a map that lists none
 # ---------------------------------------------------------------------------------------------
 
-def detect_doorways(gmap: GlobalMap, config: RoadmapConfig) -> np.ndarray:
+def detect_doorways(gmap: GlobalMap, config: RoadmapConfig, cmap: ClearanceMap | None = None) -> np.ndarray:
     """(D, 2, 2): doorways found as gaps between wall ends, for maps without `doors`.
 
     A gap is a pair of wall ends gap_min_width to gap_max_width apart, not the two ends of one
@@ -208,7 +189,8 @@ def detect_doorways(gmap: GlobalMap, config: RoadmapConfig) -> np.ndarray:
             directions[i].append(d / n)
             directions[j].append(-d / n)
 
-    i, j = np.triu_indices(len(ends_xy), k=1)
+    pairs = candidate_links(ends_xy, config.gap_max_width)
+    i, j = pairs[:, 0], pairs[:, 1]
     gap = np.linalg.norm(ends_xy[j] - ends_xy[i], axis=1)
     keep = (gap >= config.gap_min_width) & (gap <= config.gap_max_width)
     keep &= np.array([(a, b) not in same_wall for a, b in zip(i, j)], dtype=bool)
@@ -219,7 +201,7 @@ def detect_doorways(gmap: GlobalMap, config: RoadmapConfig) -> np.ndarray:
     u = (b - a) / gap[:, None]
     shrink = np.minimum(1e-3, 0.01 * gap)[:, None]
     free = min_segment_distance(a + shrink * u, b - shrink * u, obstacles) > 1e-6
-    free &= inside_outline((a + b) / 2, walls)
+    free &= cmap.in_region((a + b) / 2)
     cos_tol = math.cos(math.radians(config.gap_in_line_deg))
 
     def in_line(end: int, away: np.ndarray) -> bool:   # a wall leaves `end` opposite the gap
@@ -263,7 +245,7 @@ def detect_doorways(gmap: GlobalMap, config: RoadmapConfig) -> np.ndarray:
 
 def _check(config: RoadmapConfig) -> None:
     positive = ("clearance", "door_clearance", "door_side_distance", "spread_spacing", "max_link_length",
-                "gap_min_width", "gap_max_width")
+                "gap_min_width", "gap_max_width", "resolution")
     for key in positive:
         if not getattr(config, key) > 0:
             raise ValueError(f"roadmap.{key}: must be positive, got {getattr(config, key)}")
@@ -296,11 +278,12 @@ def _unique_links(links: np.ndarray) -> np.ndarray:
 def build_roadmap(gmap: GlobalMap, config: RoadmapConfig) -> Roadmap:
     """The roadmap for `gmap`: the file's own nodes/nodelinks when it has them, else built."""
     _check(config)
+    cmap = _clearance_map(gmap, config)
     doors = (gmap.door_segments().astype(float) if len(gmap.doors)
-             else detect_doorways(gmap, config))
+             else detect_doorways(gmap, config, cmap))
     if gmap.nodes is not None and gmap.nodelinks is not None:
         return _from_map(gmap, config, doors)
-    return _built(gmap, config, doors)
+    return _built(gmap, config, doors, cmap)
 
 
 def _cabinet_node(gmap: GlobalMap, nodes: np.ndarray, i: int, depth: float) -> int | None:
@@ -348,9 +331,10 @@ def _from_map(gmap: GlobalMap, config: RoadmapConfig, doors: np.ndarray) -> Road
 
 
 def _door_side_nodes(door: np.ndarray, config: RoadmapConfig, obstacles: np.ndarray,
-                     walls: np.ndarray) -> list[np.ndarray | None]:
+                     cmap: ClearanceMap) -> list[np.ndarray | None]:
     """A node on each side of the doorway, door_side_distance from its line along the normal
-    (moved further out when that spot is not clear; None when that side is outside the map)."""
+    (moved further out when that spot is not clear; None when that side is not in the
+    robot's region: outside the map, or inside a wall)."""
     p0, p1 = door
     mid = (p0 + p1) / 2
     along = (p1 - p0) / np.linalg.norm(p1 - p0)
@@ -360,74 +344,29 @@ def _door_side_nodes(door: np.ndarray, config: RoadmapConfig, obstacles: np.ndar
     out: list[np.ndarray | None] = []
     for side in (1.0, -1.0):
         spots = mid + side * dists[:, None] * normal
-        inside = inside_outline(spots, walls)
-        if not inside[0]:
+        inside = cmap.in_region(spots)
+        if not inside.any():
             out.append(None)
             continue
         clear = inside & (min_point_distance(spots, obstacles) >= config.clearance - TOL)
-        out.append(spots[int(np.argmax(clear))] if np.any(clear) else spots[0])
+        out.append(spots[int(np.argmax(clear))] if np.any(clear) else spots[int(np.argmax(inside))])
     return out
 
 
-def _spread_nodes(gmap: GlobalMap, config: RoadmapConfig, obstacles: np.ndarray, walls: np.ndarray,
-                  fixed: np.ndarray) -> np.ndarray:
-    """Grid points over the free space: inside the map and `clearance` from every wall and
-    cabinet (a point too close is pushed straight away from the nearest face, twice at most,
-    so narrow corridors get nodes too), then thinned: none within thin_distance of another."""
-    xmin, ymin, xmax, ymax = gmap.bounds()
-    s = config.spread_spacing
-
-    def axis(lo: float, hi: float) -> np.ndarray:
-        n = max(1, math.ceil((hi - lo) / s))
-        return lo + ((hi - lo) - (n - 1) * s) / 2 + s * np.arange(n)
-
-    gx, gy = np.meshgrid(axis(xmin, xmax), axis(ymin, ymax))
-    pts = np.column_stack([gx.ravel(), gy.ravel()])
-    pts = pts[inside_outline(pts, walls)]
-    target = config.clearance + PUSH_MARGIN
-    for _ in range(2):
-        if len(pts) == 0 or len(obstacles) == 0:
-            break
-        d_all = point_segment_distance(pts[:, None, :], obstacles[None, :, 0], obstacles[None, :, 1])
-        near = np.argmin(d_all, axis=1)
-        d = d_all[np.arange(len(pts)), near]
-        push = (d < config.clearance) & (d > 1e-6)
-        if not np.any(push):
-            break
-        a, b = obstacles[near[push], 0], obstacles[near[push], 1]
-        ab = b - a
-        t = np.clip(((pts[push] - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0, 1)
-        foot = a + t[:, None] * ab
-        away = (pts[push] - foot) / d[push][:, None]
-        pts[push] = foot + target * away
-    if len(pts) == 0:
-        return pts
-    d = min_point_distance(pts, obstacles)
-    good = (d >= config.clearance - TOL) & inside_outline(pts, walls)
-    pts, d = pts[good], d[good]
-    # Thin: the most open points first (stable, so equal ones keep grid order)
-    order = np.argsort(-np.minimum(d, s), kind="stable")
-    kept: list[np.ndarray] = []
-    taken = fixed.reshape(-1, 2)
-    for k in order:
-        p = pts[k]
-        if len(taken) and np.min(np.linalg.norm(taken - p, axis=1)) < config.thin_distance:
-            continue
-        kept.append(p)
-        taken = np.vstack([taken, p])
-    return np.array(kept, dtype=float).reshape(-1, 2)
+def _clearance_map(gmap: GlobalMap, config: RoadmapConfig) -> ClearanceMap:
+    seeds = [np.asarray(gmap.start_area, dtype=float)] if gmap.start_area is not None else []
+    return clearance_map(map_obstacles(gmap), seeds, config.resolution, config.door_clearance)
 
 
-def _built(gmap: GlobalMap, config: RoadmapConfig, doors: np.ndarray) -> Roadmap:
+def _built(gmap: GlobalMap, config: RoadmapConfig, doors: np.ndarray, cmap: ClearanceMap) -> Roadmap:
+    """Nodes and links on the clearance raster (emc.planner.free_roadmap); see the module doc."""
     obstacles = map_obstacles(gmap)
-    walls = gmap.wall_segments().astype(float)
     nodes: list[np.ndarray] = []
     kinds: list[str] = []
     door_nodes: dict[int, tuple[int, int]] = {}
     for k, door in enumerate(doors):
-        sides = _door_side_nodes(door, config, obstacles, walls)
         index = []
-        for p in sides:
+        for p in _door_side_nodes(door, config, obstacles, cmap):
             if p is not None:
                 index.append(len(nodes))
                 nodes.append(p)
@@ -447,31 +386,43 @@ def _built(gmap: GlobalMap, config: RoadmapConfig, doors: np.ndarray) -> Roadmap
         nodes.append(_polygon_centroid(np.asarray(gmap.start_area, dtype=float)))
         kinds.append("start")
     fixed = np.array(nodes, dtype=float).reshape(-1, 2)
-    spread = _spread_nodes(gmap, config, obstacles, walls, fixed)
-    all_nodes = np.vstack([fixed, spread])
-    kinds += ["spread"] * len(spread)
+    fixed_own = min_point_distance(fixed, obstacles)
+    spread = open_nodes(cmap, config.spread_spacing, config.clearance)
+    narrow = narrow_nodes(cmap, config.thin_distance, config.door_clearance, config.clearance)
+    if len(fixed):   # a free node this close to a door, cabinet or start node adds nothing
+        tree = cKDTree(fixed)
+        spread = spread[tree.query(spread, k=1)[0] >= config.thin_distance] if len(spread) else spread
+        narrow = narrow[tree.query(narrow, k=1)[0] >= config.thin_distance] if len(narrow) else narrow
+    all_nodes = np.vstack([fixed, spread, narrow])
+    kinds += ["spread"] * len(spread) + ["narrow"] * len(narrow)
+    kind_arr = np.array(kinds)
+    own = np.minimum(np.concatenate([fixed_own, cmap.at(np.vstack([spread, narrow]))]), config.clearance)
 
-    # Links: every pair within max_link_length that keeps the clearance rule.
-    own = np.minimum(min_point_distance(all_nodes, obstacles), config.clearance)
-    i, j = np.triu_indices(len(all_nodes), k=1)
-    near = np.linalg.norm(all_nodes[j] - all_nodes[i], axis=1) <= config.max_link_length
-    i, j = i[near], j[near]
-    ok = links_keep_clearance(all_nodes[i], all_nodes[j], obstacles, config.clearance, own[i], own[j])
+    # Links: every pair within max_link_length that keeps `clearance`; failing that, a
+    # doorway's own pair, or a link to a narrow node, that keeps door_clearance.
+    pairs = candidate_links(all_nodes, config.max_link_length)
+    i, j = pairs[:, 0], pairs[:, 1]
+    need = np.full(len(pairs), config.clearance)
+    ok = raster_links_clear(cmap, all_nodes[i], all_nodes[j], need, config.clearance, own[i], own[j])
+    door_pairs = {(min(a, b), max(a, b)) for a, b in door_nodes.values()}
+    narrow_end = (kind_arr[i] == "narrow") | (kind_arr[j] == "narrow")
+    is_door_pair = np.array([(int(a), int(b)) in door_pairs for a, b in zip(i, j)], dtype=bool)
+    retry = ~ok & (narrow_end | is_door_pair)
+    if np.any(retry):
+        c = config.door_clearance
+        ok[retry] = raster_links_clear(cmap, all_nodes[i[retry]], all_nodes[j[retry]], np.full(int(retry.sum()), c),
+                                       c, np.minimum(own[i[retry]], c), np.minimum(own[j[retry]], c))
     links = {(int(a), int(b)) for a, b in zip(i[ok], j[ok])}
-    # A doorway too narrow for `clearance` (2019: doors from 0.5 m) still gets its straight link
-    # when it keeps door_clearance: driven facing through it, PICO needs only its half-width.
-    for a, b in door_nodes.values():
-        pair = (min(a, b), max(a, b))
-        if pair not in links:
-            c = config.door_clearance
-            if links_keep_clearance(all_nodes[[a]], all_nodes[[b]], obstacles, c,
-                                    np.minimum(own[[a]], c), np.minimum(own[[b]], c))[0]:
-                links.add(pair)
+    for a, b in door_pairs - links:   # a doorway's pair farther apart than max_link_length
+        c = config.door_clearance
+        if raster_links_clear(cmap, all_nodes[[a]], all_nodes[[b]], np.array([c]), c,
+                              np.minimum(own[[a]], c), np.minimum(own[[b]], c))[0]:
+            links.add((a, b))
     links_arr = _unique_links(np.array(sorted(links), dtype=int))
 
-    # Drop spread nodes that link to nothing (they help nobody), renumbering the rest.
+    # Drop free nodes that link to nothing (they help nobody), renumbering the rest.
     degree = np.bincount(links_arr.ravel(), minlength=len(all_nodes))
-    keep = np.array([kd != "spread" or degree[n] > 0 for n, kd in enumerate(kinds)], dtype=bool)
+    keep = np.array([kd not in ("spread", "narrow") or degree[n] > 0 for n, kd in enumerate(kinds)], dtype=bool)
     remap = np.cumsum(keep) - 1
     all_nodes = all_nodes[keep]
     kinds = [kd for kd, k in zip(kinds, keep) if k]

@@ -183,6 +183,8 @@ class HospitalConfig:
     give_way_retreat: float
     trail_spacing: float
     trail_length: int
+    door_request_distance: float
+    door_wait: float
 
 
 @dataclass(frozen=True)
@@ -352,6 +354,8 @@ def _check_ranges(config: Config) -> None:
         "hospital.give_way_retreat": config.hospital.give_way_retreat,
         "hospital.trail_spacing": config.hospital.trail_spacing,
         "hospital.trail_length": config.hospital.trail_length,
+        "hospital.door_request_distance": config.hospital.door_request_distance,
+        "hospital.door_wait": config.hospital.door_wait,
     }
     for key, value in positive.items():
         if not value > 0:

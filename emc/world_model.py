@@ -2,7 +2,7 @@
 
 Blocks never talk to each other; they meet here. The task manager writes the block
 modes, each block writes its status and outputs, and the loop moves sensor data in
-and the command and speech out.
+and the command, speech and door requests out.
 """
 from __future__ import annotations
 
@@ -78,10 +78,13 @@ class WorldModel:
     map_from_zero: Pose | None = None         # the zero frame on the global map (the fit, kept aligned)
     fit_score: float | None = None
     fit_time: float | None = None             # when the first fit on the global map succeeded
+    fit_searches: int = 0                     # exhaustive pose searches run: first fits, and tracking lost
     rejected_doors: list[np.ndarray] = field(default_factory=list)  # openings found to be no door (zero frame)
 
     shut_doors: set[int] = field(default_factory=set)  # doorways of the global map the laser saw shut
     doors_seen_shut: set[int] = field(default_factory=set)  # every doorway seen shut in this run (never forgotten)
+    doors_requested: dict[int, float] = field(default_factory=dict)  # door -> when the robot asked it to open
+    doors_refused: set[int] = field(default_factory=set)  # asked, and still shut after the wait: a shut door
 
     # --- path planner ------------------------------------------------------------------
     roadmap: Any = None                       # nodes and links (emc.planner.roadmap.Roadmap)
@@ -89,6 +92,7 @@ class WorldModel:
     path: list[Pose] = field(default_factory=list)  # the optimal path ("next set of positions")
     next_node: Pose | None = None             # the drive controller's current target
     destination: Pose | None = None           # where the path ends (the next cabinet's node)
+    door_ahead: int | None = None             # a shut doorway of the route, the robot in front of it: ask
 
     # --- task manager ------------------------------------------------------------------
     cabinets_to_visit: list[int] = field(default_factory=list)
@@ -110,6 +114,7 @@ class WorldModel:
     # --- outputs (read by the loop) ------------------------------------------------------
     command: Twist = ZERO_TWIST
     speech: list[str] = field(default_factory=list)  # queued; the loop speaks and empties it
+    door_request: bool = False                # queued; the loop sends one open-door request and clears it
 
     @property
     def done(self) -> bool:

@@ -237,7 +237,7 @@ def test_align_keeps_the_prediction_on_a_scan_that_is_not_the_map(hospital):
     predicted = Pose(5.0, 2.5, 0.3)
     rng = np.random.default_rng(0)
     clutter = rng.uniform(-0.3, 0.3, (400, 2)) + (0.6, 0.0)   # a scan of nothing but a blob ahead
-    pose, share, accepted = align(clutter, field, predicted, LOC)
+    pose, share, accepted, _ = align(clutter, field, predicted, LOC)
     assert not accepted and pose == predicted and share < LOC.min_inliers
 
 
@@ -246,10 +246,10 @@ def test_align_refuses_an_implausibly_large_correction(hospital):
     points, truth = bench.first_scan_points(CONFIG, Pose(5.0, 2.5, 0.3))
     far = Pose(truth.x + 0.35, truth.y + 0.3, truth.a)  # 0.46 m off: beyond max_jump
     config = replace(CONFIG, "localize", align_iterations=20).localize
-    pose, _, accepted = align(points, field, far, config)
+    pose, _, accepted, _ = align(points, field, far, config)
     assert not accepted and pose == far
     near = Pose(truth.x + 0.05, truth.y - 0.04, truth.a + 0.03)
-    pose, share, accepted = align(points, field, near, LOC)
+    pose, share, accepted, _ = align(points, field, near, LOC)
     assert accepted and share > 0.9
     pos, heading = errors(pose, truth)
     assert pos < 0.005 and heading < math.radians(0.3)

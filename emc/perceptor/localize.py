@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -348,10 +349,15 @@ def _plausible(pose: Pose, predicted: Pose, config: LocalizeConfig) -> bool:
             and abs(float(wrap_angle(pose.a - predicted.a))) <= config.max_jump_angle)
 
 
-def align(points: np.ndarray, field: DistanceField, predicted: Pose,
-          config: LocalizeConfig) -> tuple[Pose, float, bool]:
-    """One tick of tracking from the odometry-predicted pose. Returns (pose, inlier share,
-    accepted).
+class Alignment(NamedTuple):
+    pose: Pose
+    inliers: float      # share of the points on the map
+    accepted: bool      # the pose is a measured one (else it is the prediction)
+    searched: bool      # the cheap refinement was not enough: the correction was searched for
+
+
+def align(points: np.ndarray, field: DistanceField, predicted: Pose, config: LocalizeConfig) -> Alignment:
+    """One tick of tracking from the odometry-predicted pose.
 
     `refine` from the prediction with `align_iterations` steps; accepted when at least
     `min_inliers` of the points are on the map and the correction is small (within
@@ -364,14 +370,14 @@ def align(points: np.ndarray, field: DistanceField, predicted: Pose,
     pose, share, _ = refine(points, field, predicted, config, config.align_iterations)
     if (share >= config.min_inliers and math.hypot(pose.x - predicted.x, pose.y - predicted.y) <= config.verify_jump
             and abs(float(wrap_angle(pose.a - predicted.a))) <= config.verify_jump_angle):
-        return pose, share, True
+        return Alignment(pose, share, True, False)
     r = config.max_jump
     window = np.array([[predicted.x - r, predicted.y - r], [predicted.x + r, predicted.y - r],
                        [predicted.x + r, predicted.y + r], [predicted.x - r, predicted.y + r]])
     fit = _fit(points, field, window, config, headings=(predicted.a, config.max_jump_angle))
     if fit.unique and _plausible(fit.pose, predicted, config):
-        return fit.pose, fit.inliers, True
-    return predicted, share, False
+        return Alignment(fit.pose, fit.inliers, True, True)
+    return Alignment(predicted, share, False, True)
 
 
 # ---------------------------------------------------------------------------------------------

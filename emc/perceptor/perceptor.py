@@ -153,6 +153,7 @@ class Perceptor:
         cloud = world.pose.inverse().transform_points(np.concatenate(self._fit_clouds))
         field = self._distance_field(world)
         result = localize.global_fit(cloud, field, world.global_map.start_area, c)
+        world.fit_searches += 1
         world.fit_score = result.score
         if result.unique and result.inliers >= p.min_fit_inliers:
             world.map_from_zero = result.pose.compose(world.pose.inverse())
@@ -172,7 +173,8 @@ class Perceptor:
         doors = world.global_map.door_segments()
         if len(doors):
             points = points[off_doorways(predicted.transform_points(points), doors, p.door_tolerance)]
-        pose, inliers, accepted = localize.align(points, self._distance_field(world), predicted, c)
+        pose, inliers, accepted, searched = localize.align(points, self._distance_field(world), predicted, c)
+        world.fit_searches += int(searched)
         if accepted:
             # odometry drifts by millimetres per tick: a larger correction is followed only a
             # step at a time, so that a scan the map explains badly (a person right in front,

@@ -24,14 +24,24 @@ FALLBACK_NODES = 3            # and then link only the nearest few nodes visible
 MIN_WEIGHT = 1e-12            # a sparse matrix drops zero weights: a start on a node costs this
 
 
+def _faces_near(segments: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """The segments (K, 2, 2) whose bounding box comes within `radius` of centre (per axis)."""
+    lo, hi = segments.min(axis=1), segments.max(axis=1)
+    keep = np.all((lo <= centre + radius) & (hi >= centre - radius), axis=1)
+    return segments[keep]
+
+
 def _pair(i: int, j: int) -> tuple[int, int]:
     return (int(i), int(j)) if i <= j else (int(j), int(i))
 
 
 class Graph:
-    def __init__(self, roadmap: Roadmap, wall_segments: np.ndarray, clearance: float):
+    def __init__(self, roadmap: Roadmap, wall_segments: np.ndarray, clearance: float, reach: float = math.inf):
         """`wall_segments` (K, 2, 2): every static face the temporary start's links must keep
-        `clearance` from: the walls and the cabinet edges (roadmap.map_obstacles(gmap))."""
+        `clearance` from: the walls and the cabinet edges (roadmap.map_obstacles(gmap)).
+        `reach`: the temporary start links to nodes this close first (the roadmap's
+        max_link_length), to all only when none of those can be reached."""
+        self.reach = float(reach)
         self.roadmap = roadmap
         self.nodes = np.asarray(roadmap.nodes, dtype=float).reshape(-1, 2)
         self.links = np.asarray(roadmap.links, dtype=int).reshape(-1, 2)
@@ -60,28 +70,38 @@ class Graph:
         as for any link); if there are none, the FALLBACK_NODES nearest nodes visible with a
         smaller clearance; an empty array when not even a wall-free line reaches any node."""
         start = np.asarray(start_xy, dtype=float).reshape(2)
-        n = len(self.nodes)
-        if n == 0:
+        if len(self.nodes) == 0:
             return np.zeros(0, dtype=int), self.clearance
-        obstacles = self.obstacles()
+        # the nodes within one link's reach, and the faces that could come between: on a map of
+        # a thousand faces this is what keeps a plan cheap; all of them only if none is seen
+        near = np.flatnonzero(np.linalg.norm(self.nodes - start, axis=1) <= self.reach)
+        if len(near):
+            found, c = self._start_links(start, near, _faces_near(self.obstacles(), start, self.reach + self.clearance))
+            if len(found):
+                return found, c
+        return self._start_links(start, np.arange(len(self.nodes)), self.obstacles())
+
+    def _start_links(self, start: np.ndarray, candidates: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, float]:
+        nodes = self.nodes[candidates]
+        n = len(nodes)
         own_start = float(min_point_distance(start, obstacles)[0])
-        own_nodes = min_point_distance(self.nodes, obstacles)
+        own_nodes = min_point_distance(nodes, obstacles)
         starts = np.repeat(start[None], n, axis=0)
-        ok = links_keep_clearance(starts, self.nodes, obstacles, self.clearance,
+        ok = links_keep_clearance(starts, nodes, obstacles, self.clearance,
                                   np.full(n, own_start), own_nodes)
         if np.any(ok):
-            return np.flatnonzero(ok), self.clearance
-        distance = np.linalg.norm(self.nodes - start, axis=1)
+            return candidates[ok], self.clearance
+        distance = np.linalg.norm(nodes - start, axis=1)
         for share in FALLBACK_SHARES:
             c = self.clearance * share
             if c > 0:
-                ok = links_keep_clearance(starts, self.nodes, obstacles, c, np.full(n, min(own_start, c)),
+                ok = links_keep_clearance(starts, nodes, obstacles, c, np.full(n, min(own_start, c)),
                                           np.minimum(own_nodes, c))
             else:  # merely not through anything
-                ok = min_segment_distance(starts, self.nodes, obstacles) > TOUCH
+                ok = min_segment_distance(starts, nodes, obstacles) > TOUCH
             if np.any(ok):
                 visible = np.flatnonzero(ok)
-                return visible[np.argsort(distance[visible], kind="stable")[:FALLBACK_NODES]], c
+                return candidates[visible[np.argsort(distance[visible], kind="stable")[:FALLBACK_NODES]]], c
         return np.zeros(0, dtype=int), 0.0
 
     def plan(self, start_xy: np.ndarray, goal_node: int) -> list[int] | None:

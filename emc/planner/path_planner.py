@@ -35,6 +35,7 @@ from emc.perceptor.types import Exit
 from emc.planner import escape as geo
 from emc.planner.graph import Graph
 from emc.planner.roadmap import build_roadmap, cabinet_visit_pose
+from emc.segments import segment_distance
 from emc.world_model import Mode, Status, WorldModel
 
 CARROT_LEAD = 0.6  # m ahead on the corridor axis
@@ -43,6 +44,7 @@ ROTATE_LEAD = 1.0  # rad: the rotate target stays this far ahead, so the turn go
 
 DIAGONAL = math.pi / 4  # travel at 45° to the heading: with per-axis caps, 0.71 m/s instead of 0.5
 DETOUR_START_OFFSET = 0.3  # m: a detour's legs start at most about this far from where the robot stands
+START_REACH_LINKS = 2.0  # the robot links to roadmap nodes within this many max_link_lengths first
 
 
 class PathPlanner:
@@ -94,13 +96,44 @@ class PathPlanner:
     # ------------------------------------------------------------------ hospital modes
     def _build_graph(self, world: WorldModel) -> None:
         roadmap = build_roadmap(world.global_map, self.config.roadmap)
-        self.graph = Graph(roadmap, world.global_map.wall_segments(), self.config.roadmap.clearance)
+        self.graph = Graph(roadmap, world.global_map.wall_segments(), self.config.roadmap.clearance,
+                           START_REACH_LINKS * self.config.roadmap.max_link_length)
         world.roadmap = roadmap
 
     def _break_shut_doors(self, world: WorldModel) -> None:
+        """Break the links through every doorway seen shut, except a doorway of the map not yet
+        asked to open: the route may still lead there, and the robot asks in front of it."""
         for door in world.shut_doors:
-            self.graph.shut_doorway(door)
+            if not self._may_ask(world, door):
+                self.graph.shut_doorway(door)
         world.broken_links = set(self.graph.broken)
+
+    @staticmethod
+    def _may_ask(world: WorldModel, door: int) -> bool:
+        """A doorway of the map's `doors` (those the world may open on request) not yet asked."""
+        return door < len(world.global_map.doors) and door not in world.doors_requested
+
+    def _shut_door_ahead(self, world: WorldModel, pose: Pose) -> int | None:
+        """A doorway seen shut, not asked yet, that the route crosses next, with the robot in
+        front of it: within door_request_distance of its line, and within its width along it."""
+        pending = [d for d in sorted(world.shut_doors) if self._may_ask(world, d)]
+        if not pending:
+            return None
+        here = np.array((pose.x, pose.y))
+        nodes = self.graph.roadmap.nodes
+        ahead = np.vstack([here[None], nodes[self._route[self._index:self._index + 2]]])
+        reach = self.config.hospital.door_request_distance
+        for d in pending:
+            p0, p1 = world.global_map.door_segments()[d]
+            width = float(np.hypot(*(p1 - p0)))
+            along_unit = (p1 - p0) / width
+            rel = here - (p0 + p1) / 2
+            across = abs(float(rel[0] * along_unit[1] - rel[1] * along_unit[0]))
+            along = abs(float(rel @ along_unit))
+            crosses = segment_distance(ahead[:-1], ahead[1:], p0, p1).min() <= 0.0 if len(ahead) > 1 else False
+            if crosses and across <= reach and along <= width / 2:
+                return d
+        return None
 
     def _plan(self, world: WorldModel, pose: Pose) -> None:
         route = self._route_to_cabinet(world, pose)
@@ -139,7 +172,8 @@ class PathPlanner:
             self._from_node = self._route[self._index]
             self._index += 1
         self._publish(world, pose)
-        if world.drive_status == Status.STATE_ERROR:
+        world.door_ahead = self._shut_door_ahead(world, pose)
+        if world.drive_status == Status.STATE_ERROR and world.door_ahead is None:
             world.planner_status = Status.STATE_ERROR
         elif self._index == last and self._arrived(world.next_node, pose):
             world.planner_status = Status.STATE_DONE

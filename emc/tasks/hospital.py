@@ -8,7 +8,11 @@
     PLAN        execute       PP_MODE_PLAN         a path to the cabinet                 → FOLLOW
                                                    no path                               → RESET (or ERROR)
     FOLLOW      execute       PP_MODE_FOLLOW       at the cabinet, facing it             → CABINET
+                                                   in front of a shut doorway of the
+                                                   route, not asked yet                  → REQUEST_DOOR
                                                    blocked (a shut door, a box, a person)→ BREAK
+    REQUEST_DOOR execute      idle (stand still)   ask once; it opened                   → PLAN
+                                                   still shut after door_wait            → PLAN (round it)
     BREAK       execute       PP_MODE_BREAKLINKS   the link is broken                    → PLAN
                                                    nothing new to break, or only what was
                                                    broken before on this leg (a person
@@ -48,6 +52,7 @@ class HospitalTaskManager(TableTaskManager):
             Phase("BREAK", E, Mode.PP_MODE_BREAKLINKS, I),
             Phase("RESET", E, Mode.PP_MODE_RESETLINKS, I),
             Phase("GIVE_WAY", E, Mode.PP_MODE_EXPLORE, E),
+            Phase("REQUEST_DOOR", E, I, I),
             Phase("CABINET", E, I, I),
             Phase("DONE", I, I, I, final="finished"),
             Phase("ERROR", I, I, I, final="gave_up"),
@@ -69,6 +74,12 @@ class HospitalTaskManager(TableTaskManager):
             Transition("PLAN", planner_error, "RESET", "no path left: open the broken links", self.count_replan),
             Transition("PLAN", planner_done, "FOLLOW", "path planned", self.plan_found),
             Transition("FOLLOW", planner_done, "CABINET", "at the cabinet", self.cabinet_action),
+            Transition("FOLLOW", lambda w: w.door_ahead is not None, "REQUEST_DOOR",
+                       "in front of a shut doorway: ask it to open", self.request_door),
+            Transition("REQUEST_DOOR", lambda w: w.door_ahead not in w.shut_doors, "PLAN", "the door opened",
+                       self.door_answered),
+            Transition("REQUEST_DOOR", lambda w: w.time - w.doors_requested[w.door_ahead] >= config.door_wait,
+                       "PLAN", "the door stayed shut: go round it", self.door_refused),
             Transition("FOLLOW", lambda w: planner_error(w) or w.drive_status == Status.STATE_ERROR, "BREAK",
                        "blocked"),
             Transition("BREAK", planner_done, "PLAN", "link broken"),
@@ -106,6 +117,17 @@ class HospitalTaskManager(TableTaskManager):
     def new_fit_spot(self, world: WorldModel) -> None:
         if self._fit_spot_changed is not None:
             self._fit_spot_changed()
+
+    def request_door(self, world: WorldModel) -> None:
+        world.door_request = True
+        world.doors_requested[world.door_ahead] = world.time
+
+    def door_answered(self, world: WorldModel) -> None:
+        world.door_ahead = None
+
+    def door_refused(self, world: WorldModel) -> None:
+        world.doors_refused.add(world.door_ahead)
+        world.door_ahead = None
 
     def cabinet_action(self, world: WorldModel) -> None:
         """Stand in the square facing the cabinet (the planner saw to that), say so, keep a proof."""

@@ -38,6 +38,7 @@ def test_asked_and_refused_the_doorway_is_a_shut_door():
     planner, world = _in_follow(Pose(5.5, 3.8, math.pi / 2))
     world.doors_requested[DOOR4] = 0.0
     world.doors_refused.add(DOOR4)
+    world.door_ahead = None                                     # as the task manager leaves it
     # no way out of the start room: planning now fails, as for any shut door
     assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_ERROR
 
@@ -64,6 +65,16 @@ def test_the_task_manager_asks_once_and_goes_on_when_the_door_opens():
     world.shut_doors = set()                                    # the laser sees it open
     task.step(world)
     assert world.phase == "PLAN" and world.door_ahead is None and DOOR4 not in world.doors_refused
+
+
+def test_a_doorway_seen_open_again_is_open_again():
+    planner, world = _in_follow(Pose(5.5, 3.8, math.pi / 2))
+    world.doors_requested[DOOR4] = 0.0
+    world.doors_refused.add(DOOR4)
+    world.door_ahead = None
+    assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_ERROR
+    world.shut_doors = set()                                    # someone opened it after all
+    assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_DONE
 
 
 def test_the_task_manager_goes_round_a_door_that_stays_shut():

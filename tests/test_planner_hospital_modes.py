@@ -38,6 +38,7 @@ def step(planner: PathPlanner, world: WorldModel, mode: Mode) -> Status:
 def test_a_reset_keeps_a_shut_door_while_there_is_a_way_round():
     planner, world = PathPlanner(CONFIG), world_at(Pose(3.0, 5.6, math.pi), cabinet=2)
     world.shut_doors = {DOOR3}
+    world.doors_requested, world.doors_refused = {DOOR3: 0.0}, {DOOR3}   # asked: it stayed shut
     assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_DONE
     for _ in range(3):   # resets in a row (a person blocking the hallway again and again)
         assert step(planner, world, Mode.PP_MODE_RESETLINKS) == Status.STATE_DONE
@@ -54,6 +55,7 @@ def test_a_reset_forgets_shut_doors_that_leave_no_path():
     # door 4 shut: the start room has no way out; a person in the doorway looks just like that
     planner, world = PathPlanner(CONFIG), world_at(Pose(5.0, 2.5, math.pi / 2), cabinet=0)
     world.shut_doors = {DOOR4}
+    world.doors_requested, world.doors_refused = {DOOR4: 0.0}, {DOOR4}   # asked: it stayed shut
     assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_ERROR   # no path
     assert step(planner, world, Mode.PP_MODE_RESETLINKS) == Status.STATE_DONE
     assert world.shut_doors == set() and world.broken_links == set()

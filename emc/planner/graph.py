@@ -157,6 +157,15 @@ class Graph:
             self.broken.add(_pair(*self.links[link]))
         self.shut.add(int(door))
 
+    def open_doorway(self, door: int) -> None:
+        """A doorway seen shut is seen open again (it was asked to open, or someone opened it):
+        its links are usable again."""
+        if int(door) not in self.shut:
+            return
+        self.shut.discard(int(door))
+        for link in self.roadmap.door_links.get(int(door), []):
+            self.broken.discard(_pair(*self.links[link]))
+
     def break_links_crossing(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> list[tuple[int, int]]:
         """Break every link whose segment crosses (or comes within `margin` of) segment ab: a
         shut door seen by the laser, or an obstacle's extent. Returns the links this broke that

@@ -102,10 +102,13 @@ class PathPlanner:
 
     def _break_shut_doors(self, world: WorldModel) -> None:
         """Break the links through every doorway seen shut, except a doorway of the map not yet
-        asked to open: the route may still lead there, and the robot asks in front of it."""
+        asked to open: the route may still lead there, and the robot asks in front of it (or
+        is asking now). A doorway seen open again is open again."""
         for door in world.shut_doors:
-            if not self._may_ask(world, door):
+            if not self._may_ask(world, door) and door != world.door_ahead:
                 self.graph.shut_doorway(door)
+        for door in self.graph.shut - world.shut_doors:
+            self.graph.open_doorway(door)
         world.broken_links = set(self.graph.broken)
 
     @staticmethod

@@ -2,7 +2,8 @@
 
 Every run is a full simulated trial (emc.app.run_trial), judged by the simulator. Each run
 is also priced against its physical bound (sim/bound.py: the shortest path clear of the
-walls at top speed, plus the first turn), so that "slow" means slow for that room.
+walls at PICO's top speed, 0.5 m/s on each axis = 0.71 m/s; turning costs a holonomic base
+nothing), so that "slow" means slow for that room.
 
     python benchmarks/escape.py [--rooms N] [--laser default|pico|both] [--jobs J]
                                 [--save-failures DIR] [--verbose]

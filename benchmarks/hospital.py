@@ -2,8 +2,8 @@
 
 For maps/hospital_2019.json (default scenario: door 3 shut, a box, a person in the
 hallway) and cabinets 0 1 3, seeds 0..N-1: the run time against the physical bound (the
-shortest collision-free route through the cabinets in order at 0.5 m/s, turning at
-1.2 rad/s: sim/hospital_bound.py), the simulated time until the first fit, the
+shortest collision-free route through the cabinets in order at PICO's top speed, 0.5 m/s
+on each axis = 0.71 m/s: sim/hospital_bound.py), the simulated time until the first fit, the
 localisation errors, and the real-time factor (simulated seconds per wall second).
 
     python benchmarks/hospital.py [--seeds N] [--world W] [--cabinets 0 1 3]
@@ -18,6 +18,7 @@ from pathlib import Path
 from emc.app import run_trial
 from emc.config import load_config
 from emc.world_file import load_world
+from sim.bound import PICO_TOP_SPEED
 from sim.hospital_bound import hospital_bound
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -51,8 +52,8 @@ def main() -> None:
     won = [r for _, r, _ in rows if r["success"]]
     print(f"hospital {Path(args.world).name}, cabinets {args.cabinets}, {args.seeds} seeds: "
           f"{len(won)} won, {sum(r['collisions'] for _, r, _ in rows)} collisions")
-    print(f"  physical bound {bound['bound_s']:.1f} s ({bound['path_length_m']:.2f} m at 0.5 m/s + "
-          f"{bound['turn_rad']:.1f} rad at 1.2 rad/s)")
+    print(f"  physical bound {bound['bound_s']:.1f} s ({bound['path_length_m']:.2f} m at {PICO_TOP_SPEED:.4f} m/s; "
+          f"turning while driving costs nothing)")
     if won:
         times = [r["sim_time_s"] for r in won]
         print(f"  run time (won): median {statistics.median(times):.1f} s = "

@@ -142,7 +142,8 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
     if recorder is not None:
         recorder.close()
     report = _ordered({"challenge": challenge, "world": str(world.path), "seed": seed,
-                       **sim.result(), "wall_time_s": round(wall, 3), "ticks": result.ticks})
+                       **sim.result(), "wall_time_s": round(wall, 3), "ticks": result.ticks,
+                       "message": model.message, "tick_ms": loop.tick_summary(result.tick_ms)})
     end_png = None
     if out_dir is not None:
         end_png = Path(out_dir) / f"{challenge}_end.png"
@@ -201,7 +202,8 @@ def visualization_bounds(world: World) -> tuple[float, float, float, float]:
 
 def _ordered(report: dict) -> dict:
     keys = ["challenge", "world", "seed", "success", "reason", "sim_time_s", "wall_time_s", "ticks",
-            "collisions", "distance_m", "max_standstill_s", "requested", "visited", "localization", "spoken"]
+            "collisions", "distance_m", "max_standstill_s", "requested", "visited", "localization", "spoken",
+            "message", "tick_ms", "door_requests"]
     return {k: report[k] for k in keys if k in report}
 
 
@@ -219,6 +221,13 @@ def print_summary(report: dict, model: WorldModel, end_png: Path, report_path: P
             print(f"  localisation error: mean {loc['mean_pos_err_m'] * 100:.1f} cm / "
                   f"{math.degrees(loc['mean_heading_err_rad']):.2f} deg, max {loc['max_pos_err_m'] * 100:.1f} cm / "
                   f"{math.degrees(loc['max_heading_err_rad']):.2f} deg")
-    if model.message:
-        print(f"  robot: {model.message}")
+    if report.get("door_requests"):
+        asked = ", ".join(f"t={r['t']:.1f} s " + ("no door" if r["door"] is None else f"door {r['door']}")
+                          for r in report["door_requests"])
+        print(f"  door requests: {asked}")
+    if report["message"]:
+        print(f"  robot: {report['message']}")
+    ticks = report["tick_ms"]
+    if ticks["median"] is not None:
+        print(f"  tick compute: median {ticks['median']:.2f} ms, p99 {ticks['p99']:.2f} ms, max {ticks['max']:.2f} ms")
     print(f"  report {report_path}, end state {end_png}")

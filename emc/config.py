@@ -185,6 +185,9 @@ class HospitalConfig:
     trail_length: int
     door_request_distance: float
     door_wait: float
+    shortcut_nodes: int
+    shortcut_clearance: float
+    same_block_distance: float
 
 
 @dataclass(frozen=True)
@@ -356,6 +359,9 @@ def _check_ranges(config: Config) -> None:
         "hospital.trail_length": config.hospital.trail_length,
         "hospital.door_request_distance": config.hospital.door_request_distance,
         "hospital.door_wait": config.hospital.door_wait,
+        "hospital.shortcut_nodes": config.hospital.shortcut_nodes,
+        "hospital.shortcut_clearance": config.hospital.shortcut_clearance,
+        "hospital.same_block_distance": config.hospital.same_block_distance,
     }
     for key, value in positive.items():
         if not value > 0:

@@ -60,6 +60,10 @@ class IO(Protocol):
 
     def speak(self, text: str) -> None: ...
 
+    def send_open_door_request(self) -> None:
+        """`sendOpendoorRequest`: ask for the door the robot stands in front of to open."""
+        ...
+
     def ok(self) -> bool: ...
 
 

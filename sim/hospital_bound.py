@@ -3,31 +3,31 @@ cabinets of this world, in order?
 
 `hospital_bound` finds the shortest route for the robot's centre from the true start
 through the visit squares of the requested cabinets in order, keeping `clearance` from
-every wall, cabinet, SHUT door (scenario.closed_doors) and scenario object (people are
-ignored: they move and they wait for the robot), and prices it at the robot's top speed
-plus the turns. The clearance defaults to 0.1 m, half the smallest dimension of the PICO
-footprint, as in sim/bound.py: a lower bound on the path for any robot of that outline.
+every wall, cabinet, SHUT door (scenario.closed_doors; request doors count as open) and
+scenario object (people are ignored: they move and they wait for the robot), and prices it
+at PICO's top speed as the escape bound does (sim/bound.py): bound_s = path_length_m /
+PICO_TOP_SPEED, 0.5 m/s on each axis = 0.7071 m/s on the diagonal. A holonomic base turns
+while it drives, so the turns are not priced; `turn_rad` (what a robot facing its way of
+travel and then each cabinet would turn) is returned as information only. The clearance
+defaults to 0.1 m, half the smallest dimension of the PICO footprint.
 
-A visit may be made from any point of the visit square that keeps `clearance` (from every
-such point the cabinet's front midpoint can be faced; the turn to face it is priced). The
-route is found on a layered visibility graph, built with sim/bound.py's helpers: nodes are
-the start, rings around every obstacle endpoint (bound._endpoint_rings) and points sampled
-`sample_spacing` apart along the boundary of each requested square's clear part; an edge
-is any straight segment that keeps `clearance` (bound.segment_segment_distance, measured
-against nearby obstacles only). Layer k holds the route after k visits; reaching a sample
-of the k-th requested square may step, at no cost, to the same point in layer k + 1.
-Dijkstra runs from the start in layer 0 to any sample of the last square in the last layer.
-The optimum touches the clear part of each square on its boundary, so sampling that
-boundary on a `sample_spacing` grid overestimates the length by at most about the spacing
-per visit (2 cm; far less where the boundary is a straight grid line), and the ring
-polygons add a little at each bend, as in the escape bound.
+A visit may be made from any point of the visit square that keeps `clearance`. The route is
+found on a layered visibility graph (sim/visibility.py): nodes are the start, the ring
+vertices round every convex corner and points sampled `sample_spacing` apart along the
+boundary of each requested square's clear part; edges are the tangent segments that keep
+the relaxed clearance. Layer k holds the route after k visits; reaching a sample of the k-th
+requested square may step, at no cost, to the same point in layer k + 1. Dijkstra runs from
+the start in layer 0 to any sample of the last square in the last layer.
 
-What the bound assumes about motion: the robot faces its direction of travel, turning on
-the spot at `turn_rate` at every bend of the route; at a visit it turns to face the
-cabinet's front midpoint and then onto the next leg. turn_rad sums those turns (the first
-one from the start heading). bound_s = path_length/speed + turn_rad/turn_rate. As for the
-escape bound, a holonomic base that turns while it drives (or drives diagonally with per-axis
-caps) can beat the turn part, so `drive_s` (path only) is returned beside it.
+How firm it is: the graph's bends are relaxed (sim/visibility.py) so that they never make
+the route longer than the true shortest one (they make it a few millimetres shorter per
+bend). The visit points are sampled `sample_spacing` apart: where the best visit point lies
+on a straight side of a square's clear part, the route's length is stationary along that
+side, so the nearest sample (half a spacing away at most) adds ~1e-4 m; the corners of the
+clear part are samples. Only a best visit point on a curved piece of that boundary (a
+clearance arc round a corner near the square) could cost up to about twice the spacing, once
+per visit. Acceleration, which costs a run that starts at rest about 0.12 m of top-speed
+driving, is not priced at all.
 """
 from __future__ import annotations
 
@@ -39,12 +39,10 @@ from scipy.sparse.csgraph import dijkstra
 
 from emc.geometry import wrap_angle
 from emc.world_file import World
-from sim.bound import (RING, TOL, _endpoint_rings, min_distance_to_walls, obstacle_segments,
-                       segment_segment_distance)
+from sim.bound import HOP, PICO_TOP_SPEED, graph_nodes, obstacle_segments
+from sim.visibility import RING, points_clear, relaxed_clearance, visible_pairs
 
 SAMPLE_SPACING = 0.02   # m between samples on the boundary of a visit square's clear part
-HOP = 1e-12             # the cost of stepping to the next layer (a sparse zero would be no edge)
-_CHUNK = 20000          # candidate edges tested at once (bounds the temporary arrays)
 
 
 def hospital_obstacles(world: World) -> np.ndarray:
@@ -52,27 +50,6 @@ def hospital_obstacles(world: World) -> np.ndarray:
     segs = [obstacle_segments(world)]
     segs += [world.map.points[c].reshape(-1, 2, 2).astype(float) for c in world.map.cabinets]
     return np.concatenate(segs).reshape(-1, 2, 2)
-
-
-def segments_clear_near(a: np.ndarray, b: np.ndarray, obstacles: np.ndarray, clearance: float) -> np.ndarray:
-    """(E,) bool, as bound.segments_clear, but each segment is measured (with bound's
-    segment_segment_distance) only against the obstacles whose bounding box, grown by the
-    clearance, overlaps its own: the same answer, several times faster on a whole map."""
-    ok = np.ones(len(a), dtype=bool)
-    if len(obstacles) == 0 or len(a) == 0:
-        return ok
-    olo = obstacles.min(axis=1) - clearance
-    ohi = obstacles.max(axis=1) + clearance
-    for k in range(0, len(a), _CHUNK):
-        pa, pb = a[k:k + _CHUNK], b[k:k + _CHUNK]
-        lo, hi = np.minimum(pa, pb), np.maximum(pa, pb)
-        near = np.all((lo[:, None, :] <= ohi[None]) & (hi[:, None, :] >= olo[None]), axis=-1)
-        e, o = np.nonzero(near)
-        d = segment_segment_distance(pa[e], pb[e], obstacles[o, 0], obstacles[o, 1])
-        bad = np.zeros(len(pa), dtype=bool)
-        bad[e[d < clearance - TOL]] = True
-        ok[k:k + _CHUNK] = ~bad
-    return ok
 
 
 def visit_samples(world: World, cabinet: int, obstacles: np.ndarray, clearance: float,
@@ -86,7 +63,7 @@ def visit_samples(world: World, cabinet: int, obstacles: np.ndarray, clearance: 
     m = max(2, int(math.ceil(np.linalg.norm(p3 - p0) / spacing)) + 1)
     u, v = np.meshgrid(np.linspace(0.0, 1.0, n), np.linspace(0.0, 1.0, m), indexing="ij")
     pts = p0 + u[..., None] * (p1 - p0) + v[..., None] * (p3 - p0)
-    clear = (min_distance_to_walls(pts.reshape(-1, 2), obstacles) >= clearance - TOL).reshape(n, m)
+    clear = points_clear(pts.reshape(-1, 2), obstacles, clearance).reshape(n, m)
     padded = np.pad(clear, 1, constant_values=False)
     interior = padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:]
     return pts[clear & ~interior].reshape(-1, 2)
@@ -112,51 +89,43 @@ def _turns(path: np.ndarray, visit_at: list[int], start_heading: float, faces: l
     return total
 
 
-def hospital_bound(world: World, requested: list[int], clearance: float = 0.1, speed: float = 0.5,
-                   turn_rate: float = 1.2, ring: int = RING, sample_spacing: float = SAMPLE_SPACING) -> dict:
+def hospital_bound(world: World, requested: list[int], clearance: float = 0.1, speed: float = PICO_TOP_SPEED,
+                   ring: int = RING, sample_spacing: float = SAMPLE_SPACING) -> dict:
     """The fastest conceivable hospital run of `world` visiting `requested` in order.
 
-    Returns {"path_length_m", "turn_rad", "drive_s", "bound_s", "legs", "path", "visits"}: the
-    route's length; its turns (see the module doc); length/speed; that plus turn/turn_rate; the
-    length of each leg (start to the first visit, visit to visit); the route as [x, y] points
-    (start first, each visit point included once); and the visit points. When no route
-    exists, length and times are inf and the path is empty."""
+    Returns {"path_length_m", "turn_rad", "bound_s", "legs", "path", "visits"}: the route's
+    length; the turns of a robot facing its way and each cabinet (information, see the module
+    doc); length/speed; the length of each leg (start to the first visit, visit to visit); the
+    route as [x, y] points (start first, each visit point included once); and the visit
+    points. When no route exists, length and time are inf and the path is empty."""
     requested = [int(c) for c in requested]
     for c in requested:
         if not 0 <= c < len(world.map.cabinets):
             raise ValueError(f"{world.path}: cabinet {c} does not exist ({len(world.map.cabinets)} cabinets)")
     start = np.array([world.scenario.start.x, world.scenario.start.y], dtype=float)
     if not requested:
-        return {"path_length_m": 0.0, "turn_rad": 0.0, "drive_s": 0.0, "bound_s": 0.0, "legs": [],
+        return {"path_length_m": 0.0, "turn_rad": 0.0, "bound_s": 0.0, "legs": [],
                 "path": [[float(start[0]), float(start[1])]], "visits": []}
-    unreachable = {"path_length_m": math.inf, "turn_rad": 0.0, "drive_s": math.inf, "bound_s": math.inf,
+    unreachable = {"path_length_m": math.inf, "turn_rad": 0.0, "bound_s": math.inf,
                    "legs": [], "path": [], "visits": []}
     obstacles = hospital_obstacles(world)
 
-    # The points: start, clear ring points, then one block of samples per distinct cabinet.
-    rings = _endpoint_rings(obstacles, clearance, ring)
-    rings = rings[min_distance_to_walls(rings, obstacles) >= clearance - TOL]
+    # The points: start, ring vertices, then one block of samples per distinct cabinet.
     cabinets = list(dict.fromkeys(requested))
-    blocks, pieces, offset = {}, [start[None], rings], 1 + len(rings)
-    for c in cabinets:
-        s = visit_samples(world, c, obstacles, clearance, sample_spacing)
-        if len(s) == 0:
-            return unreachable
-        blocks[c] = offset + np.arange(len(s))
-        pieces.append(s)
-        offset += len(s)
-    points = np.concatenate(pieces)
+    samples = [visit_samples(world, c, obstacles, clearance, sample_spacing) for c in cabinets]
+    if any(len(s) == 0 for s in samples):
+        return unreachable
+    points, neighbours = graph_nodes(start, obstacles, clearance, ring, np.concatenate(samples))
     n = len(points)
     group = np.full(n, -1)
-    for g, c in enumerate(cabinets):
+    blocks, offset = {}, n - sum(len(s) for s in samples)
+    for g, (c, s) in enumerate(zip(cabinets, samples)):
+        blocks[c] = offset + np.arange(len(s))
         group[blocks[c]] = g
+        offset += len(s)
 
     # Visibility: every pair but two samples of the same square (never on a shortest route).
-    i, j = np.triu_indices(n, k=1)
-    pair = (group[i] < 0) | (group[i] != group[j])
-    i, j = i[pair], j[pair]
-    ok = segments_clear_near(points[i], points[j], obstacles, clearance)
-    i, j = i[ok], j[ok]
+    i, j = visible_pairs(points, neighbours, obstacles, relaxed_clearance(clearance, ring), group)
     length = np.linalg.norm(points[j] - points[i], axis=1)
 
     # Layers 0..m: the same visibility edges in each (both ways), hops from layer k to k+1 at
@@ -206,7 +175,6 @@ def hospital_bound(world: World, requested: list[int], clearance: float = 0.1, s
     faces = [world.map.cabinet_front(c).astype(float).mean(axis=0) for c in requested]
     turn = _turns(path_arr, visit_at, world.scenario.start.a, faces)
     total = float(cum[-1])
-    return {"path_length_m": total, "turn_rad": turn, "drive_s": total / speed,
-            "bound_s": total / speed + turn / turn_rate, "legs": legs,
+    return {"path_length_m": total, "turn_rad": turn, "bound_s": total / speed, "legs": legs,
             "path": [[float(x), float(y)] for x, y in path_arr],
             "visits": [[float(path_arr[k][0]), float(path_arr[k][1])] for k in visit_at]}

@@ -2,7 +2,9 @@
 
 pymunk holds the geometry and moves the bodies: walls, cabinets, shut doors and boxes
 are static shapes, the robot and the people kinematic bodies whose velocities we set
-(the robot's from the base reference, within its speed and acceleration limits). Every
+(the robot's from the base reference, within the simulated PICO's own speed caps and
+acceleration limits, `[sim]` in the config, whatever the robot's own config says). Doors,
+shut, opening on request and shutting during the run, are `sim.doors`. Every
 sub-step, pymunk's shape query tells whether the footprint touches anything: the first
 contact ends the run, as a bump ended a trial in the course. The laser is cast against
 the same geometry by `sim.laser`; odometry integrates the twist as the wheels report it.
@@ -22,6 +24,7 @@ from emc.geometry import Pose
 from emc.io import LaserData, OdometryData
 from emc.world_file import World
 from sim import judge
+from sim.doors import Doors
 from sim.laser import cast
 from sim.odometry import Odometry
 from sim.people import Walker
@@ -89,7 +92,6 @@ class Simulator:
             self.space.add(pymunk.Poly(self.space.static_body, [tuple(p) for p in polygon]))
             fixed.append(_polygon_edges(polygon))
         self._fixed_segments = np.concatenate([s.reshape(-1, 2, 2) for s in fixed]) if fixed else np.zeros((0, 2, 2))
-        self._door_shapes: dict[int, pymunk.Segment] = {}
         self._block_shapes: dict[int, pymunk.Poly] = {}
         self._segments_dirty = True
         self._segments = self._fixed_segments
@@ -111,8 +113,10 @@ class Simulator:
             self.space.add(body, pymunk.Circle(body, person.radius))
             self.people_bodies.append(body)
 
-        for door in sc.closed_doors:
-            self._shut_door(door)
+        self.doors = Doors(self.space, gmap.door_segments(), sc.request_doors, self._add_clear_of_robot)
+        for door in (*sc.closed_doors, *sc.request_doors):
+            self.doors.shut(door)
+        self._doors_version = self.doors.version
 
         # odometry: per-wheel radius factors and the power-on offset, both from the seed
         drift = sc.odometry.drift
@@ -141,6 +145,7 @@ class Simulator:
         self.localization = judge.LocalizationError()
         self.visited: list[int] = []
         self.spoken: list[dict] = []
+        self.door_requests: list[dict] = []
         self._pending_doors = sorted(sc.faults.close_door, key=lambda f: f.t)
         self._pending_blocks = list(enumerate(sc.faults.block))
         self._odometry_jumps = sorted(sc.faults.odometry_jump, key=lambda f: f.t)
@@ -163,7 +168,7 @@ class Simulator:
 
     def send_base_reference(self, vx: float, vy: float, va: float) -> None:
         values = [float(v) if math.isfinite(v) else 0.0 for v in (vx, vy, va)]  # a NaN command is no command
-        caps = (self.config.robot.max_vx, self.config.robot.max_vy, self.config.robot.max_va)
+        caps = (self.config.sim.max_vx, self.config.sim.max_vy, self.config.sim.max_va)
         self.command = tuple(max(-c, min(c, v)) for v, c in zip(values, caps))
 
     def speak(self, text: str) -> None:
@@ -180,6 +185,17 @@ class Simulator:
                 self.visited.append(i)
         if self.world.challenge == "hospital" and judge.visits_satisfy(self.requested, self.visited):
             self._end("finished", success=True)
+
+    def send_open_door_request(self) -> None:
+        """Every request door still shut that the robot stands in front of starts opening.
+        Each request is recorded: one entry per door it opened, or one with door None."""
+        x, y = self.robot_body.position
+        opened = [] if self.ended else self.doors.request(self.time, np.array((x, y)))
+        t = round(self.time, 3)
+        self.door_requests += [{"t": t, "door": d} for d in opened] or [{"t": t, "door": None}]
+        if self.verbose:
+            what = f"door {', '.join(map(str, opened))} opens" if opened else "no door in front"
+            print(f"\n[{self.time:7.2f} s] PICO asks for a door: {what}", file=sys.stderr)
 
     def ok(self) -> bool:
         return not self.ended
@@ -209,7 +225,7 @@ class Simulator:
                "max_standstill_s": round(self.standstill.longest, 3)}
         if self.world.challenge == "hospital":
             out.update(requested=list(self.requested), visited=list(self.visited),
-                       localization=self.localization.summary())
+                       localization=self.localization.summary(), door_requests=list(self.door_requests))
         out["spoken"] = list(self.spoken)
         return out
 
@@ -227,6 +243,7 @@ class Simulator:
         before = self.robot_body.position
         self.space.step(dt)
         self.time += dt
+        self.doors.update(self.time)
         self.odometry.integrate(*self.velocity, dt)
         moved = (self.robot_body.position - before).length
         self.distance += moved
@@ -287,20 +304,9 @@ class Simulator:
             return False
         return True
 
-    def _shut_door(self, door: int) -> bool:
-        if door in self._door_shapes:
-            return True
-        a, b = self.world.map.door_segments()[door]
-        shape = pymunk.Segment(self.space.static_body, tuple(a), tuple(b), 0.0)
-        if not self._add_clear_of_robot(shape):
-            return False
-        self._door_shapes[door] = shape
-        self._segments_dirty = True
-        return True
-
     def _apply_faults(self) -> None:
         while self._pending_doors and self._pending_doors[0].t <= self.time + EPS_T:
-            if not self._shut_door(self._pending_doors[0].door):
+            if not self.doors.shut(self._pending_doors[0].door):
                 break
             self._pending_doors.pop(0)
         for entry in list(self._pending_blocks):
@@ -322,11 +328,11 @@ class Simulator:
 
     # ----------------------------------------------------------------- sensors
     def _laser_segments(self) -> np.ndarray:
-        if self._segments_dirty:
-            extra = [self.world.map.door_segments()[d][None] for d in sorted(self._door_shapes)]
-            extra += [_polygon_edges(self.scenario.faults.block[i].polygon) for i in sorted(self._block_shapes)]
-            self._segments = np.concatenate([self._fixed_segments, *extra]) if extra else self._fixed_segments
+        if self._segments_dirty or self._doors_version != self.doors.version:
+            blocks = [_polygon_edges(self.scenario.faults.block[i].polygon) for i in sorted(self._block_shapes)]
+            self._segments = np.concatenate([self._fixed_segments, self.doors.segments(), *blocks])
             self._segments_dirty = False
+            self._doors_version = self.doors.version
         return self._segments
 
     def _publish_sensors(self) -> None:

@@ -91,6 +91,7 @@ def test_same_seed_gives_the_same_report_twice(tmp_path):
         escape.main(["--world", str(world), "--seed", "3", "--report", str(path), "--out", str(tmp_path), "--quiet"])
         report = json.loads(path.read_text())
         report.pop("wall_time_s")
+        report.pop("tick_ms")      # wall clock too
         reports.append(report)
     assert reports[0] == reports[1]
 
@@ -124,3 +125,32 @@ def test_help_names_every_option():
     assert done.returncode == 0
     for option in ("--world", "--seed", "--config", "--report", "--record", "--out", "--realtime", "CABINET"):
         assert option in done.stdout
+
+
+def test_the_report_carries_the_robots_message_its_tick_times_and_door_requests(tmp_path, capsys):
+    from emc.app import print_summary, run_trial
+    from emc.config import load_config
+    from emc.world_file import load_world
+    world = load_world(short_world(tmp_path, HOSPITAL, seconds=1.0), "hospital")
+    trial = run_trial("hospital", world, 0, load_config(), [0, 1, 3])
+    report = trial.report
+    assert list(report) == ["challenge", "world", "seed", "success", "reason", "sim_time_s", "wall_time_s",
+                            "ticks", "collisions", "distance_m", "max_standstill_s", "requested", "visited",
+                            "localization", "spoken", "message", "tick_ms", "door_requests"]
+    assert report["message"] == trial.model.message and isinstance(report["message"], str)
+    ticks = report["tick_ms"]
+    assert 0.0 < ticks["median"] <= ticks["p99"] <= ticks["max"]
+    assert ticks["max"] < report["wall_time_s"] * 1000.0   # a part of the loop's wall time
+    assert report["door_requests"] == []                   # the 2019 map has no request doors
+    json.dumps(report)
+
+    print_summary(report, trial.model, tmp_path / "end.png", tmp_path / "r.json")
+    out = capsys.readouterr().out
+    assert f"tick compute: median {ticks['median']:.2f} ms, p99 {ticks['p99']:.2f} ms" in out
+    assert "door requests" not in out                      # only shown when there were any
+    asked = dict(report, door_requests=[{"t": 12.34, "door": 2}, {"t": 20.0, "door": None}],
+                 message="no path to cabinet 3")
+    print_summary(asked, trial.model, tmp_path / "end.png", tmp_path / "r.json")
+    out = capsys.readouterr().out
+    assert "door requests: t=12.3 s door 2, t=20.0 s no door" in out
+    assert "robot: no path to cabinet 3" in out

@@ -75,6 +75,8 @@ def test_a_wrong_type_is_named(tmp_path, text, key):
 
 @pytest.mark.parametrize("text,key", [("[loop]\nrate_hz = 0.0\n", "loop.rate_hz"),
                                       ("[sim]\nphysics_dt = -0.01\n", "sim.physics_dt"),
+                                      ("[sim]\nmax_vx = 0.0\n", "sim.max_vx"),
+                                      ("[sim]\nmax_va = -1.2\n", "sim.max_va"),
                                       ("[hospital]\ntrail_spacing = 0.0\n", "hospital.trail_spacing"),
                                       ("[perceptor]\nmemory_depth = -0.1\n", "perceptor.memory_depth"),
                                       ("[perceptor]\nsurroundings_radius = 0.5\n",
@@ -116,9 +118,9 @@ def test_config_is_immutable():
 
 
 def test_the_simulator_follows_the_config():
-    # a lower speed cap in the config is the cap the simulated base obeys
+    # a lower speed cap in the simulator's own config is the cap the simulated base obeys
     from conftest import drive, make_sim, pose, square_room
-    config = replace(load_config(), "robot", max_vx=0.2)
+    config = replace(load_config(), "sim", max_vx=0.2)
     sim = make_sim(square_room(10.0, start=pose(5.0, 5.0, 0.0)), config=config)
     drive(sim, 1.0, 0.0, 0.0, 2.0)
     assert sim.velocity[0] == pytest.approx(0.2)

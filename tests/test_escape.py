@@ -92,6 +92,8 @@ def test_escape_2019_time_is_within_1_3_of_the_physical_bound():
     assert_won(result)
     bound = escape_bound(world)["bound_s"]
     assert math.isfinite(bound) and bound > 0
+    # a firm lower bound (path / PICO's top speed, turns free): no run beats it
+    assert result.report["sim_time_s"] >= bound, (result.report["sim_time_s"], bound)
     assert result.report["sim_time_s"] <= 1.3 * bound, (result.report["sim_time_s"], bound)
 
 

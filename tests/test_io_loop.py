@@ -1,13 +1,15 @@
-"""The fixed-rate loop over the simulator's IO: one Rate period per tick, sensors in, command
-and speech out, and whatever stops it (an exception, the task finishing, the IO shutting
-down) the last base reference sent is zero."""
+"""The fixed-rate loop over the simulator's IO: one Rate period per tick, sensors in, command,
+speech and door requests out, each tick's compute time kept, and whatever stops it (an
+exception, the task finishing, the IO shutting down) the last base reference sent is zero."""
 from __future__ import annotations
+
+import time
 
 import pytest
 
 from conftest import make_sim, pose, square_room
 from emc.io import Rate
-from emc.loop import read_sensors, run
+from emc.loop import read_sensors, run, tick_summary
 from emc.world_model import Twist, WorldModel
 
 
@@ -19,6 +21,7 @@ class RecordingIO:
         self.clock = sim.clock
         self.commands: list[tuple[float, float, float]] = []
         self.spoken: list[tuple[float, str]] = []
+        self.door_requests: list[float] = []
 
     def read_laser_data(self):
         return self.sim.read_laser_data()
@@ -33,6 +36,10 @@ class RecordingIO:
     def speak(self, text):
         self.spoken.append((self.sim.time, text))
         self.sim.speak(text)
+
+    def send_open_door_request(self):
+        self.door_requests.append(self.sim.time)
+        self.sim.send_open_door_request()
 
     def ok(self):
         return self.sim.ok()
@@ -221,3 +228,61 @@ def test_the_robot_drives_under_the_loop():
     run(io, WorldModel(), [Driver(finish_at=40)], 20.0)  # 2 s
     moved = sim.true_pose().relative_to(sim.scenario.start)
     assert 0.45 < moved.x < 0.6 and moved.a > 0.15
+
+
+class DoorAsker:
+    """A block that stands still and queues one open-door request at tick `ask_at`, and
+    records whether the flag was cleared by the next tick."""
+
+    def __init__(self, ask_at: int, finish_at: int):
+        self.ask_at, self.finish_at = ask_at, finish_at
+        self.flag_seen: list[bool] = []
+
+    def step(self, world: WorldModel) -> None:
+        self.flag_seen.append(world.door_request)
+        if world.tick == self.ask_at:
+            world.door_request = True
+        world.finished = world.tick == self.finish_at
+
+
+def test_a_door_request_goes_from_the_world_model_through_the_loop_to_the_simulator():
+    # a 1 m doorway at x = 6 (door 0, a request door); the robot 0.5 m in front of it
+    scenario = dict(extra_points=[(6.0, 0.0), (6.0, 4.5), (6.0, 5.5), (6.0, 10.0)],
+                    extra_walls=[[4, 5], [6, 7]], doors=[[5, 6]], request_doors=[0])
+    sim = make_sim(square_room(10.0, start=pose(5.5, 5.0, 0.0), **scenario))
+    io = RecordingIO(sim)
+    block = DoorAsker(ask_at=3, finish_at=30)
+    world = WorldModel()
+    run(io, world, [block], 20.0)
+    assert io.door_requests == [pytest.approx(0.15)]           # sent once, in the tick that asked
+    assert block.flag_seen == [False] * 31                      # and cleared before the next tick
+    assert world.door_request is False
+    assert sim.door_requests == [{"t": 0.15, "door": 0}]
+    assert not any(abs(s[0, 0] - 6.0) < 1e-9 and abs(s[1, 0] - 6.0) < 1e-9 and
+                   min(s[:, 1]) >= 4.5 - 1e-9 and max(s[:, 1]) <= 5.5 + 1e-9
+                   for s in sim.truth().segments)              # 1.5 s later the door is open
+
+
+def test_the_loop_times_each_tick_of_the_blocks():
+    class Busy:
+        def step(self, world):
+            busy_until = time.perf_counter() + BUSY_S
+            while time.perf_counter() < busy_until:
+                pass
+            world.finished = world.tick == 9
+
+    BUSY_S = 0.004
+    sim, io = _setup()
+    result = run(io, WorldModel(), [Busy()], 20.0)
+    assert len(result.tick_ms) == result.ticks == 10
+    assert min(result.tick_ms) >= BUSY_S * 1000.0
+    summary = tick_summary(result.tick_ms)
+    assert set(summary) == {"median", "p99", "max"}
+    assert BUSY_S * 1000.0 <= summary["median"] <= summary["p99"] <= summary["max"]
+    assert summary["max"] == round(max(result.tick_ms), 3)
+
+
+def test_tick_summary():
+    assert tick_summary([1.0, 2.0, 3.0, 10.0]) == {"median": 2.5, "p99": 9.79, "max": 10.0}
+    assert tick_summary([0.12345]) == {"median": 0.123, "p99": 0.123, "max": 0.123}
+    assert tick_summary([]) == {"median": None, "p99": None, "max": None}

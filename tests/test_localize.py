@@ -47,9 +47,10 @@ def assert_found(fit: FitResult, truth: Pose) -> None:
 
 
 def start_poses(count: int, seed: int) -> list[Pose]:
-    """Poses in the 2019 start area (x 4.5-5.5, y 2-3) clear of its walls, random headings."""
+    """Poses in the 2019 start area (x 4.5-5.5, y 2-3, walls at x = 4.5 and y = 2), random
+    headings, the footprint clear of the walls whatever the heading (its half-diagonal is 0.224 m)."""
     rng = np.random.default_rng(seed)
-    return [Pose(float(rng.uniform(4.65, 5.35)), float(rng.uniform(2.2, 2.85)), float(rng.uniform(-math.pi, math.pi)))
+    return [Pose(float(rng.uniform(4.73, 5.35)), float(rng.uniform(2.23, 2.85)), float(rng.uniform(-math.pi, math.pi)))
             for _ in range(count)]
 
 

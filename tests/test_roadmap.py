@@ -18,7 +18,9 @@ from emc.planner.graph import Graph
 from emc.planner.roadmap import Roadmap, build_roadmap, map_obstacles
 from emc.world_file import map_free_region
 from emc.world_file import parse_map, parse_world
+from sim.bound import PICO_TOP_SPEED
 from sim.hospital_bound import hospital_bound, hospital_obstacles
+from sim.visibility import CAST_TOL, relaxed_clearance
 from sim.judge import is_visit, point_in_polygon, side_of_line
 
 MAP_PATH = Path(__file__).resolve().parents[1] / "maps" / "hospital_2019.json"
@@ -392,15 +394,23 @@ def _bound_checks(world, result, requested, clearance=0.1):
     for c, v in zip(requested, result["visits"]):
         assert point_in_polygon(np.array(v), world.map.cabinet_visit_square(c))
     obstacles = hospital_obstacles(world)
+    # the graph bends on rings inscribed in the clearance circles (a lower bound): its legs keep
+    # the rings' inradius; the visit points keep the full clearance
     for a, b in zip(path, path[1:]):
-        assert _point_distance(_samples(a, b), obstacles).min() >= clearance - 1e-6
-    assert result["bound_s"] == pytest.approx(result["path_length_m"] / 0.5 + result["turn_rad"] / 1.2)
+        assert _point_distance(_samples(a, b), obstacles).min() >= relaxed_clearance(clearance) - CAST_TOL
+    assert _point_distance(np.array(result["visits"]).reshape(-1, 2), obstacles).min() >= clearance - 1e-9
+    # at PICO's top speed, the diagonal of its per-axis caps; turning costs a holonomic base nothing
+    assert result["bound_s"] == pytest.approx(result["path_length_m"] / PICO_TOP_SPEED)
 
 
 def test_hospital_bound_0_1_3(world):
     r = hospital_bound(world, [0, 1, 3])
     assert math.isfinite(r["bound_s"]) and r["turn_rad"] > 0
     _bound_checks(world, r, [0, 1, 3])
+    # a route that keeps the full 0.1 m everywhere is 19.044 m long (bent on rings round the
+    # clearance circles instead of inside them): the bound's is a little shorter, never longer
+    assert 18.9 < r["path_length_m"] < 19.044
+    assert r["bound_s"] == pytest.approx(26.83, abs=0.01)
     stops = [START, *map(np.array, r["visits"])]
     straight = sum(np.linalg.norm(b - a) for a, b in zip(stops, stops[1:]))
     assert r["path_length_m"] > straight + 1.0                 # walls force the way round

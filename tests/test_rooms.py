@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 
 from emc.world_file import load_world, parse_world
-from sim.bound import escape_bound, min_distance_to_walls, point_segment_distance, segment_segment_distance
+from sim.bound import (PICO_TOP_SPEED, escape_bound, min_distance_to_walls, point_segment_distance,
+                       segment_segment_distance)
+from sim.visibility import CAST_TOL, relaxed_clearance
 from sim.rooms import describe, generate_room
 
 SEEDS = range(50)
@@ -236,38 +238,38 @@ def corridor_world(start, heading):
     return parse_world(data, "<corridor>", "escape")
 
 
-def test_bound_of_a_straight_shot_is_distance_over_speed():
+def test_pico_top_speed_is_both_axes_at_their_cap():
+    assert PICO_TOP_SPEED == pytest.approx(0.5 * math.sqrt(2.0)) == pytest.approx(0.7071, abs=1e-4)
+
+
+def test_bound_of_a_straight_shot_is_distance_over_top_speed():
     b = escape_bound(corridor_world((2.0, 1.0), math.pi / 2))
-    # straight up the corridor's axis to 0.1 m past the line
+    # straight up the corridor's axis to 0.1 m past the line, at 0.5 m/s on each axis
     assert b["path_length_m"] == pytest.approx(7.6 - 1.0, abs=1e-9)
     assert b["turn_rad"] == pytest.approx(0.0, abs=1e-12)
-    assert b["bound_s"] == pytest.approx(6.6 / 0.5, abs=1e-6)
-    assert b["drive_s"] == pytest.approx(6.6 / 0.5, abs=1e-6)
+    assert b["bound_s"] == pytest.approx(6.6 / (0.5 * math.sqrt(2.0)), abs=1e-6)
+    assert set(b) == {"path_length_m", "turn_rad", "bound_s", "path"}
     assert b["path"] == [pytest.approx([2.0, 1.0]), pytest.approx([2.0, 7.6])]
 
 
-def test_bound_adds_the_turn_onto_the_first_leg():
-    b = escape_bound(corridor_world((2.0, 1.0), 0.0), speed=0.5, turn_rate=1.2)
-    assert b["turn_rad"] == pytest.approx(math.pi / 2, abs=1e-12)
-    assert b["bound_s"] == pytest.approx(6.6 / 0.5 + (math.pi / 2) / 1.2, abs=1e-6)
+@pytest.mark.parametrize("heading,turn", [(0.0, math.pi / 2), (-math.pi / 2, math.pi)])
+def test_the_turn_onto_the_first_leg_is_reported_but_costs_no_time(heading, turn):
+    # a holonomic base turns while it drives: facing away from the corridor changes nothing
+    b = escape_bound(corridor_world((2.0, 1.0), heading))
+    assert b["turn_rad"] == pytest.approx(turn, abs=1e-9)
+    assert b["bound_s"] == pytest.approx(6.6 / PICO_TOP_SPEED, abs=1e-6)
 
 
-def test_start_facing_away_from_the_corridor_turns_half_a_circle():
-    b = escape_bound(corridor_world((2.0, 1.0), -math.pi / 2))
-    assert b["turn_rad"] == pytest.approx(math.pi, abs=1e-9)
-    assert b["bound_s"] == pytest.approx(6.6 / 0.5 + math.pi / 1.2, abs=1e-6)
-
-
-def test_bound_around_a_corner_is_the_shortest_path_clear_of_it():
+def test_bound_around_a_corner_is_never_longer_than_the_shortest_path_clear_of_it():
     # From (0.5, 3) the robot must round the corridor's left corner (1.5, 4) at 0.1 m: tangent,
-    # arc, then straight up x = 1.6. The graph's ring points sit just outside that circle, so
-    # its path is a hair longer than the exact one, never shorter.
+    # arc, then straight up x = 1.6. The graph bends on polygons inscribed in that circle, so
+    # its path is a hair shorter than the exact one (a lower bound), never longer.
     b = escape_bound(corridor_world((0.5, 3.0), 0.0))
     r, d = 0.1, math.sqrt(2.0)
     tangent = math.sqrt(d * d - r * r)
     arc = r * (math.radians(135) - math.acos(r / d))
     exact = tangent + arc + (7.6 - 4.0)
-    assert exact - 1e-9 <= b["path_length_m"] <= exact + 0.01
+    assert exact - 0.01 <= b["path_length_m"] <= exact
     assert len(b["path"]) > 2
 
 
@@ -281,7 +283,7 @@ def test_bound_path_keeps_clearance_and_ends_past_the_line(which, rooms):
         segs = world.map.wall_segments()
         assert path[0] == pytest.approx([world.scenario.start.x, world.scenario.start.y])
         d = segment_segment_distance(path[:-1, None], path[1:, None], segs[None, :, 0], segs[None, :, 1])
-        assert d.min() >= 0.1 - 1e-9, world.path
+        assert d.min() >= relaxed_clearance(0.1) - CAST_TOL, world.path
         # the end is 0.1 m past the finish line, on the far side from the start
         f1, f2 = world.scenario.finish_line
         n = np.array([-(f2 - f1)[1], (f2 - f1)[0]]) / np.linalg.norm(f2 - f1)
@@ -289,7 +291,7 @@ def test_bound_path_keeps_clearance_and_ends_past_the_line(which, rooms):
         assert side(path[-1]) * side(path[0]) < 0
         assert abs(side(path[-1])) == pytest.approx(0.1, abs=1e-9)
         assert b["path_length_m"] == pytest.approx(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
-        assert b["bound_s"] == pytest.approx(b["path_length_m"] / 0.5 + b["turn_rad"] / 1.2)
+        assert b["bound_s"] == pytest.approx(b["path_length_m"] / PICO_TOP_SPEED)
         # never shorter than straight through walls to the line
         assert b["path_length_m"] >= abs(side(path[0])) + 0.1 - 1e-9
 
@@ -310,7 +312,10 @@ def test_bound_does_not_depend_on_how_the_world_is_turned():
 
 
 def test_escape_2019_bound():
-    # start (1.5, 2.2) heading 0.4, round the gap's left corner (3, 0), then down x = 3.1
+    # start (1.5, 2.2) heading 0.4, round the gap's left corner (3, 0) on the ring inscribed in
+    # its 0.1 m circle, then down x = 3 + 0.1 cos(pi / 8), the ring's inradius
     b = escape_bound(load_world(ESCAPE_2019, "escape"))
     assert 5.8 < b["path_length_m"] < 5.85
-    assert b["path"][-1] == pytest.approx([3.101, -3.1])
+    assert b["path"][-1] == pytest.approx([3.0 + 0.1 * math.cos(math.pi / 8), -3.1])
+    assert b["bound_s"] == pytest.approx(b["path_length_m"] / PICO_TOP_SPEED)
+    assert 8.2 < b["bound_s"] < 8.27

@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from conftest import drive, make_sim, odom_pose, pose, square_room, stop
+from conftest import CONFIG, drive, make_sim, odom_pose, pose, square_room, stop
+from emc.config import replace
 from emc.geometry import Pose
 
 BIG = 20.0  # an empty room large enough that nothing is ever touched
@@ -252,3 +253,18 @@ def test_standstill_is_the_longest_stretch():
     sim.run_until(10.0)          # braking (0.2 s), then about 1.8 s still
     longest = sim.result()["max_standstill_s"]
     assert 1.7 <= longest <= 2.0
+
+
+def test_the_simulated_caps_are_the_simulators_own_whatever_the_robot_is_configured_to():
+    fast_robot = replace(CONFIG, "robot", max_vx=2.0, max_vy=2.0, max_va=5.0)
+    sim = make_sim(_big_room(), config=fast_robot)
+    sim.send_base_reference(2.0, -2.0, 5.0)
+    assert sim.command == (0.5, -0.5, 1.2)
+    speeds = _true_speeds(sim, 150)
+    assert np.all(np.abs(speeds[:, :2]) <= 0.5 + 1e-9) and np.all(np.abs(speeds[:, 2]) <= 1.2 + 1e-9)
+    assert speeds[-1] == pytest.approx([0.5, -0.5, 1.2], abs=1e-9)
+    # and the simulator's own settings do move them
+    slow_sim = replace(CONFIG, "sim", max_vx=0.3)
+    sim = make_sim(_big_room(), config=slow_sim)
+    sim.send_base_reference(2.0, 0.0, 0.0)
+    assert sim.command == (0.3, 0.0, 0.0)

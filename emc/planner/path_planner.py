@@ -33,8 +33,9 @@ from emc.geometry import FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y, Pose, wrap_angle
 from emc.perceptor.memory import with_hidden_side
 from emc.perceptor.types import Exit
 from emc.planner import escape as geo
+from emc.planner.free_roadmap import raster_links_clear
 from emc.planner.graph import Graph
-from emc.planner.roadmap import build_roadmap, cabinet_visit_pose
+from emc.planner.roadmap import build_roadmap, cabinet_visit_pose, min_segment_distance
 from emc.segments import segment_distance
 from emc.world_model import Mode, Status, WorldModel
 
@@ -60,6 +61,7 @@ class PathPlanner:
         self._retreating = False                 # the detour goes back the way the robot came
         self._trail: list[np.ndarray] = []       # where the robot drove on the map, newest last
         self._leg_broken: set[tuple[int, int]] = set()  # links broken on the way to this cabinet
+        self._leg_blocked: list[np.ndarray] = []         # where the robot was blocked on the way there
         self._turned = 0.0
         self._last_heading: float | None = None
         self._explore: Pose | None = None
@@ -174,6 +176,7 @@ class PathPlanner:
                 < self.config.hospital.pass_radius:
             self._from_node = self._route[self._index]
             self._index += 1
+        self._shortcut(here)
         self._publish(world, pose)
         world.door_ahead = self._shut_door_ahead(world, pose)
         if world.drive_status == Status.STATE_ERROR and world.door_ahead is None:
@@ -181,8 +184,39 @@ class PathPlanner:
         elif self._index == last and self._arrived(world.next_node, pose):
             world.planner_status = Status.STATE_DONE
             self._leg_broken = set()
+            self._leg_blocked = []
         else:
             world.planner_status = Status.STATE_BUSY
+
+    def _shortcut(self, here: np.ndarray) -> None:
+        """Head for the farthest of the next `shortcut_nodes` nodes of the route that the robot
+        can drive to straight, keeping the roadmap's clearance (near the end node only that
+        node's own, as a link): a route over a grid of nodes becomes a few straight legs, each
+        driven at full speed on the diagonal, instead of a zig-zag from node to node."""
+        cmap = self.graph.roadmap.clearance
+        last = len(self._route) - 1
+        if cmap is None or self._index >= last:
+            return
+        c = self.config.hospital.shortcut_clearance
+        ahead = np.arange(self._index + 1, min(last, self._index + self.config.hospital.shortcut_nodes) + 1)
+        nodes = self.graph.roadmap.nodes[[self._route[k] for k in ahead]]
+        if self.graph.broken or self.graph.blocked:   # never cut across what was seen blocking the way
+            seen = self.graph.obstacles()[len(self.graph.walls):]
+            ok_seen = min_segment_distance(np.repeat(here[None], len(nodes), axis=0), nodes, seen) > c \
+                if len(seen) else np.ones(len(nodes), dtype=bool)
+        else:
+            ok_seen = np.ones(len(nodes), dtype=bool)
+        own_here = np.full(len(nodes), min(c, float(cmap.at(here[None])[0])))
+        own_end = np.minimum(cmap.at(nodes), c)
+        clear = raster_links_clear(cmap, np.repeat(here[None], len(nodes), axis=0), nodes, np.full(len(nodes), c), c,
+                                   own_here, own_end) & ok_seen
+        # the farthest clear one, with every node before it clear too (no shortcut round a corner
+        # that a nearer node was there to turn)
+        reach = int(np.argmin(clear)) if not clear.all() else len(clear)
+        if reach > 0:
+            k = int(ahead[reach - 1])
+            self._from_node = self._route[k - 1]
+            self._index = k
 
     def _arrived(self, target: Pose | None, pose: Pose) -> bool:
         """At the final pose, by the drive controller's own tolerances (its status may still
@@ -199,21 +233,25 @@ class PathPlanner:
         world.planner_status = Status.STATE_DONE
 
     def _publish(self, world: WorldModel, pose: Pose) -> None:
-        """The path as poses: each node headed so that the robot travels on its diagonal
-        towards it, the last one facing the cabinet."""
+        """The path as poses: each node headed so that the robot travels on a diagonal towards
+        it (of the two, the one nearer the heading before: less to turn), the last one facing
+        the cabinet."""
         nodes = self.graph.roadmap.nodes
         cabinet = world.current_cabinet
         poses = []
         previous = np.array((pose.x, pose.y))
+        previous_heading = pose.a
         for k, node in enumerate(self._route[self._index:], start=self._index):
             xy = nodes[node]
             if k == len(self._route) - 1 and cabinet is not None:
                 # stand in the visit square facing the front, far enough out to turn
                 xy, heading = cabinet_visit_pose(world.global_map, cabinet, self.config.hospital.visit_depth)
             else:
-                heading = math.atan2(xy[1] - previous[1], xy[0] - previous[0]) - DIAGONAL
+                travel = math.atan2(xy[1] - previous[1], xy[0] - previous[0])
+                heading = min((travel - DIAGONAL, travel + DIAGONAL),
+                              key=lambda h: abs(float(wrap_angle(h - previous_heading))))
             poses.append(Pose(float(xy[0]), float(xy[1]), float(wrap_angle(heading))))
-            previous = xy
+            previous, previous_heading = xy, heading
         world.path = poses
         world.next_node = poses[0] if poses else None
         world.destination = poses[-1] if poses else None
@@ -237,8 +275,13 @@ class PathPlanner:
             if reach > 1e-6:
                 self.graph.break_links_crossing(here, here + ahead / np.hypot(*ahead) * reach)
         newly = self.graph.broken - before
-        again = newly <= self._leg_broken   # nothing new, or all of it broken before on this leg
+        # nothing new, or all of it broken before on this leg, or blocked again where it was
+        # blocked before on this leg (the links differ as the robot heads for other nodes)
+        here = np.array((pose.x, pose.y))
+        again = newly <= self._leg_broken or any(
+            np.hypot(*(here - spot)) < self.config.hospital.same_block_distance for spot in self._leg_blocked)
         self._leg_broken |= newly
+        self._leg_blocked.append(here)
         world.broken_links = set(self.graph.broken)
         world.planner_status = Status.STATE_ERROR if again else Status.STATE_DONE
 

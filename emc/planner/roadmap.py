@@ -28,6 +28,7 @@ the robot's stack), so the few vectorised segment distances below are the robot'
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -66,7 +67,8 @@ class Roadmap:
     door_nodes: dict[int, tuple[int, int]] = field(default_factory=dict)
     # built roadmaps: door id -> (node on one side, node on the other)
     start_node: int | None = None          # built roadmaps: the node at the start area's centre
-    kinds: tuple[str, ...] = ()            # per node: "map", "door", "cabinet", "start" or "spread"
+    kinds: tuple[str, ...] = ()            # per node: "map", "door", "cabinet", "start", "spread" or "narrow"
+    clearance: ClearanceMap | None = None  # the map's clearance raster: the planner checks shortcuts on it
 
     def link_lengths(self) -> np.ndarray:
         return np.linalg.norm(self.nodes[self.links[:, 1]] - self.nodes[self.links[:, 0]], axis=1)
@@ -282,8 +284,8 @@ def build_roadmap(gmap: GlobalMap, config: RoadmapConfig) -> Roadmap:
     doors = (gmap.door_segments().astype(float) if len(gmap.doors)
              else detect_doorways(gmap, config, cmap))
     if gmap.nodes is not None and gmap.nodelinks is not None:
-        return _from_map(gmap, config, doors)
-    return _built(gmap, config, doors, cmap)
+        return dataclasses.replace(_from_map(gmap, config, doors), clearance=cmap)
+    return dataclasses.replace(_built(gmap, config, doors, cmap), clearance=cmap)
 
 
 def _cabinet_node(gmap: GlobalMap, nodes: np.ndarray, i: int, depth: float) -> int | None:

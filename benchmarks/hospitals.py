@@ -1,0 +1,143 @@
+"""Hospitals the stack never saw: generated ones of every size, and the 2019 map's variants.
+
+For each world: won or not, collisions, the run time against the physical bound (the
+shortest route through the cabinets in order at PICO's top speed, 0.71 m/s:
+sim/hospital_bound.py), the worst localisation error, the exhaustive pose searches
+(one is the first fit; more mean tracking was lost), door requests, and the real-time
+factor. Then the totals the course-map issue asks for.
+
+    python benchmarks/hospitals.py [--seeds 0-49] [--variants] [--no-generated] [--heightmap SEED...]
+
+`--heightmap SEED` also runs that generated hospital imported from its heightmap form (as
+`python -m emc.map import` would), beside its JSON.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+from emc.app import run_trial
+from emc.config import load_config
+from emc.world_file import parse_world
+from sim.hospital_bound import hospital_bound
+from sim.hospital_gen import generate_hospital
+from sim.variants import hospital_2019_variants
+
+
+def _seeds(text: str) -> list[int]:
+    out: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        out += list(range(int(lo), int(hi or lo) + 1))
+    return out
+
+
+def _size(world: dict) -> str:
+    xs = [p["x"] for p in world["points"]]
+    ys = [p["y"] for p in world["points"]]
+    return f"{max(xs) - min(xs):4.1f} x {max(ys) - min(ys):4.1f} m"
+
+
+def run_one(name: str, data: dict, order: list[int], config) -> dict:
+    world = parse_world(data, name, "hospital")
+    trial = run_trial("hospital", world, 0, config, order)
+    r = trial.report
+    bound = hospital_bound(world, order)["bound_s"]
+    loc = r["localization"]
+    row = {"name": name, "faces": len(data["walls"]), "size": _size(data), "won": r["success"],
+           "reason": r["reason"], "collisions": r["collisions"], "time": r["sim_time_s"], "bound": bound,
+           "ratio": r["sim_time_s"] / bound, "loc_max": loc["max_pos_err_m"], "searches": trial.model.fit_searches,
+           "rtf": r["sim_time_s"] / max(r["wall_time_s"], 1e-9), "doors": len(r.get("door_requests", [])),
+           "message": trial.model.message}
+    loc_cm = "-" if row["loc_max"] is None else f"{row['loc_max'] * 100:.1f} cm"
+    print(f"  {name:<18} {row['faces']:5d} faces {row['size']}  {r['reason']:<8} t={row['time']:6.1f} s  "
+          f"ratio={row['ratio']:.2f}  coll={row['collisions']}  loc max {loc_cm}  searches={row['searches']}  "
+          f"door requests={row['doors']}  rtf={row['rtf']:.0f}x"
+          + ("" if row["won"] else f"  [{row['message'][:120]}]"), flush=True)
+    return row
+
+
+def summary(label: str, rows: list[dict]) -> None:
+    if not rows:
+        return
+    won = [r for r in rows if r["won"]]
+    ratios = sorted(r["ratio"] for r in won)
+    locs = [r["loc_max"] for r in rows if r["loc_max"] is not None]
+    print(f"{label}: {len(won)}/{len(rows)} won, {sum(r['collisions'] for r in rows)} collisions")
+    if ratios:
+        print(f"  time / bound (won): median {statistics.median(ratios):.2f}, "
+              f"90th percentile {ratios[min(len(ratios) - 1, int(0.9 * len(ratios)))]:.2f}, worst {ratios[-1]:.2f}")
+    if locs:
+        print(f"  localisation max error: median {statistics.median(locs) * 100:.1f} cm, worst {max(locs) * 100:.1f} cm")
+    print(f"  exhaustive searches per run: median {statistics.median(r['searches'] for r in rows):.0f}, "
+          f"worst {max(r['searches'] for r in rows)}")
+    print(f"  real-time factor: median {statistics.median(r['rtf'] for r in rows):.1f}x, "
+          f"slowest {min(r['rtf'] for r in rows):.1f}x")
+
+
+def heightmap_twin(seed: int, data: dict, folder: Path) -> dict:
+    """The generated hospital imported back from its heightmap, cabinets as the JSON has them
+    and the same scenario: what a user of the course's maps would run."""
+    from emc.map.__main__ import main as map_main
+    from sim.hospital_gen import write_world
+    json_path = folder / f"h{seed}.json"
+    png = folder / f"h{seed}.png"
+    write_world(data, json_path, heightmap=png)
+    world = parse_world(data, str(json_path), "hospital")
+    args = ["import", str(png.with_suffix(".yaml")), "--out", str(folder / f"h{seed}_import.json")]
+    for i in range(len(world.map.cabinets)):
+        front = world.map.cabinet_front(i)
+        centre = world.map.cabinet_polygon(i).mean(axis=0)
+        mid = front.mean(axis=0)
+        args += ["--cabinet", f"{centre[0]:.4f},{centre[1]:.4f},{math.atan2(mid[1] - centre[1], mid[0] - centre[0]):.4f}"]
+    sa = world.map.start_area.mean(axis=0)
+    args += ["--start", f"{sa[0]:.4f},{sa[1]:.4f}"]
+    if map_main(args) != 0:
+        raise SystemExit(f"heightmap import of seed {seed} failed")
+    imported = json.loads((folder / f"h{seed}_import.json").read_text())
+    scenario = dict(data["scenario"])
+    scenario.pop("closed_doors", None)           # drawn as solid wall in the heightmap
+    scenario["request_doors"] = imported["scenario"].get("request_doors", [])
+    imported["scenario"] = scenario
+    return imported
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", default="0-49", help="generated hospitals, e.g. 0-49 or 0,3,7 (default 0-49)")
+    parser.add_argument("--no-generated", action="store_true")
+    parser.add_argument("--variants", action="store_true", help="also the 2019 map's variants")
+    parser.add_argument("--heightmap", type=int, nargs="*", default=[], help="seeds also run from their heightmap")
+    args = parser.parse_args()
+    config = load_config()
+    if args.variants:
+        print("the 2019 hospital and its variants (cabinets 0 1 3):")
+        summary("2019 variants", [run_one(name, data, [0, 1, 3], config)
+                                  for name, data in hospital_2019_variants().items()])
+    if not args.no_generated:
+        print("generated hospitals:")
+        rows = []
+        for seed in _seeds(args.seeds):
+            data = generate_hospital(seed)
+            rows.append(run_one(f"seed {seed}", data, data["_cabinet_order"], config))
+        summary("generated hospitals", rows)
+    if args.heightmap:
+        print("generated hospitals imported from their heightmaps:")
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = []
+            for seed in args.heightmap:
+                data = generate_hospital(seed)
+                rows.append(run_one(f"seed {seed} json", data, data["_cabinet_order"], config))
+                rows.append(run_one(f"seed {seed} heightmap", heightmap_twin(seed, data, Path(tmp)),
+                                    data["_cabinet_order"], config))
+        summary("JSON and heightmap twins", rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -14,17 +14,15 @@ factor. Then the totals the course-map issue asks for.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import statistics
 import sys
 import tempfile
-from pathlib import Path
 
 from emc.app import run_trial
 from emc.config import load_config
 from emc.world_file import parse_world
 from sim.hospital_bound import hospital_bound
+from sim.heightmap_twin import heightmap_twin
 from sim.hospital_gen import generate_hospital
 from sim.variants import hospital_2019_variants
 
@@ -80,33 +78,6 @@ def summary(label: str, rows: list[dict]) -> None:
           f"slowest {min(r['rtf'] for r in rows):.1f}x")
 
 
-def heightmap_twin(seed: int, data: dict, folder: Path) -> dict:
-    """The generated hospital imported back from its heightmap, cabinets as the JSON has them
-    and the same scenario: what a user of the course's maps would run."""
-    from emc.map.__main__ import main as map_main
-    from sim.hospital_gen import write_world
-    json_path = folder / f"h{seed}.json"
-    png = folder / f"h{seed}.png"
-    write_world(data, json_path, heightmap=png)
-    world = parse_world(data, str(json_path), "hospital")
-    args = ["import", str(png.with_suffix(".yaml")), "--out", str(folder / f"h{seed}_import.json")]
-    for i in range(len(world.map.cabinets)):
-        front = world.map.cabinet_front(i)
-        centre = world.map.cabinet_polygon(i).mean(axis=0)
-        mid = front.mean(axis=0)
-        args += ["--cabinet", f"{centre[0]:.4f},{centre[1]:.4f},{math.atan2(mid[1] - centre[1], mid[0] - centre[0]):.4f}"]
-    sa = world.map.start_area.mean(axis=0)
-    args += ["--start", f"{sa[0]:.4f},{sa[1]:.4f}"]
-    if map_main(args) != 0:
-        raise SystemExit(f"heightmap import of seed {seed} failed")
-    imported = json.loads((folder / f"h{seed}_import.json").read_text())
-    scenario = dict(data["scenario"])
-    scenario.pop("closed_doors", None)           # drawn as solid wall in the heightmap
-    scenario["request_doors"] = imported["scenario"].get("request_doors", [])
-    imported["scenario"] = scenario
-    return imported
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="0-49", help="generated hospitals, e.g. 0-49 or 0,3,7 (default 0-49)")
@@ -133,8 +104,8 @@ def main() -> int:
             for seed in args.heightmap:
                 data = generate_hospital(seed)
                 rows.append(run_one(f"seed {seed} json", data, data["_cabinet_order"], config))
-                rows.append(run_one(f"seed {seed} heightmap", heightmap_twin(seed, data, Path(tmp)),
-                                    data["_cabinet_order"], config))
+                twin, order = heightmap_twin(data, data["_cabinet_order"], tmp, f"h{seed}")
+                rows.append(run_one(f"seed {seed} heightmap", twin, order, config))
         summary("JSON and heightmap twins", rows)
     return 0
 

@@ -39,6 +39,7 @@ class PerceptorConfig:
     fit_retry_turn: float
     min_fit_inliers: float
     align_beam_stride: int
+    align_every: int
     door_tolerance: float
     door_min_share: float
     door_bin: float
@@ -187,6 +188,7 @@ class HospitalConfig:
     door_wait: float
     shortcut_nodes: int
     shortcut_clearance: float
+    shortcut_every: int
     same_block_distance: float
 
 
@@ -328,6 +330,8 @@ def _check_ranges(config: Config) -> None:
         "robot.max_vy": config.robot.max_vy,
         "robot.max_va": config.robot.max_va,
         "perceptor.proximity_radius": config.perceptor.proximity_radius,
+        "perceptor.align_every": config.perceptor.align_every,
+        "perceptor.align_beam_stride": config.perceptor.align_beam_stride,
         "perceptor.surroundings_radius": config.perceptor.surroundings_radius,
         "scan.gap_distance": config.scan.gap_distance,
         "scan.max_error": config.scan.max_error,
@@ -361,6 +365,7 @@ def _check_ranges(config: Config) -> None:
         "hospital.door_wait": config.hospital.door_wait,
         "hospital.shortcut_nodes": config.hospital.shortcut_nodes,
         "hospital.shortcut_clearance": config.hospital.shortcut_clearance,
+        "hospital.shortcut_every": config.hospital.shortcut_every,
         "hospital.same_block_distance": config.hospital.same_block_distance,
     }
     for key, value in positive.items():

@@ -185,9 +185,10 @@ def _regions(field: DistanceField, open_clearance: float) -> tuple[np.ndarray, n
     off = field.distance > 0.6 * field.resolution
     labels, count = ndimage.label(off)
     border = np.unique(np.concatenate((labels[0], labels[-1], labels[:, 0], labels[:, -1])))
-    widest = np.zeros(count + 1)
-    if count:
-        widest[1:] = ndimage.maximum(field.distance, labels, np.arange(1, count + 1))
+    widest = np.zeros(count + 1, dtype=np.float32)
+    if count:   # per region its widest point (ufunc.at: many times faster than ndimage.maximum here)
+        np.maximum.at(widest, labels.ravel(), field.distance.ravel())
+    widest[0] = 0.0
     kind_material = widest < open_clearance
     kind_material[0] = False
     kind_material[border] = False

@@ -70,7 +70,11 @@ class Perceptor:
                     if mode == Mode.PC_MODE_FIT and world.map_from_zero is None:
                         self._fit(world)
                     elif world.map_from_zero is not None:
-                        self._align(world)
+                        # odometry drifts by millimetres a tick: aligning every few scans holds the
+                        # estimate as well and leaves the tick time to the rest of the stack
+                        if self._scans % self.config.perceptor.align_every == 0:
+                            self._align(world)
+                        self._check_doors(world)
             else:  # MODE_INIT: only this scan's points
                 world.proximity = close_proximity(self._points, self.config.perceptor.proximity_radius)
         if mode == Mode.PC_MODE_FIT:
@@ -188,7 +192,13 @@ class Perceptor:
             world.map_pose = pose
         else:
             world.map_pose = predicted
-        if len(doors) and self._scans % p.door_every == 0:  # doors change slowly: every few scans
+
+    def _check_doors(self, world: WorldModel) -> None:
+        """Which of the map's doorways the laser sees shut, and which open (every door_every scans:
+        doors change slowly)."""
+        p = self.config.perceptor
+        doors = world.global_map.door_segments()
+        if len(doors) and self._scans % p.door_every == 0:
             all_points = world.map_pose.transform_points(self._points)
             shut = shut_doorways(all_points, doors, p.door_tolerance, p.door_min_share, p.door_bin)
             opened = seen_open(world.map_pose, doors, world.laser.angles(), world.laser.ranges.astype(float),

@@ -62,6 +62,7 @@ class PathPlanner:
         self._trail: list[np.ndarray] = []       # where the robot drove on the map, newest last
         self._leg_broken: set[tuple[int, int]] = set()  # links broken on the way to this cabinet
         self._leg_blocked: list[np.ndarray] = []         # where the robot was blocked on the way there
+        self._follows = 0                                # PP_MODE_FOLLOW steps so far (shortcuts every few)
         self._turned = 0.0
         self._last_heading: float | None = None
         self._explore: Pose | None = None
@@ -176,7 +177,9 @@ class PathPlanner:
                 < self.config.hospital.pass_radius:
             self._from_node = self._route[self._index]
             self._index += 1
-        self._shortcut(here)
+        self._follows += 1
+        if self._follows % self.config.hospital.shortcut_every == 0:   # the way ahead changes slowly
+            self._shortcut(here)
         self._publish(world, pose)
         world.door_ahead = self._shut_door_ahead(world, pose)
         if world.drive_status == Status.STATE_ERROR and world.door_ahead is None:

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from emc.config import Config, ConfigError, load_config
-from emc.world_file import World, WorldFileError, load_world, parse_map
+from emc.map.world import load_any_world
+from emc.world_file import World, WorldFileError, parse_map
 from emc.world_model import WorldModel
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -165,7 +166,7 @@ def run(challenge: str, args: argparse.Namespace) -> int:
     """Check every input, then run one simulated trial. Returns the exit status."""
     try:
         config = load_config(args.config)
-        world = load_world(args.world, challenge)
+        world = load_any_world(args.world, challenge)
         requested = parse_cabinets(args.cabinets, world) if challenge == "hospital" else []
         out_dir = Path(args.out)
         out_dir.mkdir(parents=True, exist_ok=True)

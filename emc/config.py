@@ -185,6 +185,7 @@ class HospitalConfig:
     trail_spacing: float
     trail_length: int
     door_request_distance: float
+    door_request_margin: float
     door_wait: float
     shortcut_nodes: int
     shortcut_clearance: float
@@ -362,6 +363,7 @@ def _check_ranges(config: Config) -> None:
         "hospital.trail_spacing": config.hospital.trail_spacing,
         "hospital.trail_length": config.hospital.trail_length,
         "hospital.door_request_distance": config.hospital.door_request_distance,
+        "hospital.door_request_margin": config.hospital.door_request_margin,
         "hospital.door_wait": config.hospital.door_wait,
         "hospital.shortcut_nodes": config.hospital.shortcut_nodes,
         "hospital.shortcut_clearance": config.hospital.shortcut_clearance,

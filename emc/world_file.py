@@ -588,10 +588,7 @@ def _no_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict:
 
 def load_world(path: str | Path, challenge: str) -> World:
     """Read and check a world file; any problem (also a missing file or bad JSON) is a WorldFileError.
-    A .yaml/.yml is a course heightmap with its NAME.world.json sidecar (emc.map.world)."""
-    if Path(path).suffix.lower() in (".yaml", ".yml"):
-        from emc.map.world import load_heightmap_world  # lazy: emc.map imports this module
-        return load_heightmap_world(path, challenge)
+    (A course heightmap with its sidecar: `emc.map.world.load_any_world`.)"""
     source = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")

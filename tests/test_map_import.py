@@ -1,5 +1,5 @@
 """Course heightmaps imported as world files (`python -m emc.map import`), drawn (`show`), and
-read by `load_world` as YAML with a sidecar."""
+read by `load_any_world` as YAML with a sidecar."""
 from __future__ import annotations
 
 import json
@@ -15,9 +15,9 @@ from emc.config import load_config
 from emc.map.__main__ import main
 from emc.map.heightmap import COURSE_RESOLUTION, read_heightmap, trace_outlines
 from emc.map.show import MAX_IMAGE_PX, draw_world
-from emc.map.world import import_heightmap
+from emc.map.world import import_heightmap, load_any_world
 from emc.visualization import ORANGE, RED
-from emc.world_file import WorldFileError, load_world, parse_world
+from emc.world_file import WorldFileError, parse_world
 
 REPO = Path(__file__).resolve().parent.parent
 MAZE_YAML = REPO / "maps" / "course" / "maze_legacy.yaml"
@@ -248,7 +248,7 @@ def test_import_writes_a_world_that_loads(rooms_png, tmp_path, capsys):
     out = tmp_path / "rooms.json"
     rc, printed, _ = cli(["import", str(rooms_png), "--out", str(out), "--cabinets", "squares"], capsys)
     assert rc == 0 and "cabinet 0: centre (1.675, 4.050), front facing -1.571 rad" in printed
-    world = load_world(out, "hospital")
+    world = load_any_world(out, "hospital")
     assert len(world.map.cabinets) == 1 and world.scenario.request_doors == (0,)
     assert world.map.start_area is not None
 
@@ -259,7 +259,7 @@ def test_course_maze_imports_and_shows(tmp_path, capsys):
                           "--start", "4.5,-4"], capsys)
     assert rc == 0, printed
     assert "border closes the map" in printed               # the maze's floor runs to the image's edge
-    world = load_world(out, "hospital")
+    world = load_any_world(out, "hospital")
     assert world.scenario.start.x == pytest.approx(4.5) and world.scenario.start.y == pytest.approx(-4.0)
     # map_server's yaw -90 deg: the 336 x 339 px image lies at x in [0, 8.475], y in [-8.4, 0]
     assert np.allclose(world.map.bounds(), (0.0, -8.4, 8.475, 0.0), atol=RES)
@@ -315,7 +315,7 @@ def test_show_bad_input_exits_2(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------------------------------------
-# YAML worlds with their sidecar, through load_world
+# YAML worlds with their sidecar, through load_any_world
 # ---------------------------------------------------------------------------------------------
 
 def _yaml_world(tmp_path: Path, sidecar: dict | None) -> Path:
@@ -332,7 +332,7 @@ def test_yaml_world_with_its_sidecar_loads(tmp_path):
     person = {"path": [[5.0, 1.0], [6.5, 1.0]], "speed": 0.3}
     path = _yaml_world(tmp_path, {"cabinets": [[5.6, 1.2, math.pi / 2]], "start": [2.4, 2.5],
                                   "scenario": {"closed_doors": [0], "people": [person]}})
-    world = load_world(path, "hospital")
+    world = load_any_world(path, "hospital")
     assert world.path == str(path)
     assert world.scenario.closed_doors == (0,) and world.scenario.request_doors == ()
     assert (world.scenario.start.x, world.scenario.start.y) == pytest.approx((2.4, 2.5))
@@ -346,22 +346,22 @@ def test_yaml_world_with_its_sidecar_loads(tmp_path):
 def test_yaml_world_without_or_with_a_bad_sidecar_is_refused(tmp_path):
     path = _yaml_world(tmp_path, None)
     with pytest.raises(WorldFileError, match="rooms.world.json"):
-        load_world(path, "hospital")
+        load_any_world(path, "hospital")
     _yaml_world(tmp_path, {"cabinet": "squares"})
     with pytest.raises(WorldFileError, match=r"rooms.world.json: cabinet: unknown key"):
-        load_world(path, "hospital")
+        load_any_world(path, "hospital")
     _yaml_world(tmp_path, {"cabinets": [[1.0, 2.0]]})
     with pytest.raises(WorldFileError, match=r"cabinets\[0\]: expected \[x, y, heading\]"):
-        load_world(path, "hospital")
+        load_any_world(path, "hospital")
 
 
 def test_course_maze_loads_as_a_world_and_show_draws_door_kinds_apart(tmp_path):
-    maze = load_world(MAZE_YAML, "hospital")                  # the repository's sidecar
+    maze = load_any_world(MAZE_YAML, "hospital")                  # the repository's sidecar
     assert len(maze.map.cabinets) == 1
     config = load_config()
     for closed, colour in (([0], RED), ([], ORANGE)):
         path = _yaml_world(tmp_path, {"cabinets": "squares", "scenario": {"closed_doors": closed}})
-        world = load_world(path, "hospital")
+        world = load_any_world(path, "hospital")
         img = draw_world(world, None, config)
         door_px = np.all(img == np.array(colour, np.uint8), axis=-1)
         assert door_px.sum() > 20, f"door drawn in {colour}"

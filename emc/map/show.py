@@ -19,7 +19,8 @@ from emc.config import Config, load_config
 from emc.planner.roadmap import Roadmap, build_roadmap
 from emc.visualization import (BLACK, BLUE, CABINET, DARK_BLUE, DEST_RED, FINISH, FONT, HEADER_PX, LOOSE,
                                ORANGE, PERSON, PURPLE, RED, START_GREEN, WHITE, Canvas, save_png)
-from emc.world_file import World, load_world
+from emc.map.world import load_any_world
+from emc.world_file import World
 
 MAX_IMAGE_PX = 2000                # the image's width and height at most, whatever the map's size
 THICK_WALLS_PPM = 40               # walls are drawn 2 px wide from this scale on, else 1 px
@@ -143,7 +144,7 @@ def show_world(world_path: str | Path, out: str | Path, config: Config | None = 
     """Load a world (JSON, or YAML with its sidecar), build its roadmap if it is a hospital, and
     write the drawing to `out`. Raises WorldFileError / ValueError on bad input."""
     config = config or load_config()
-    world = load_world(world_path, challenge_of(world_path))
+    world = load_any_world(world_path, challenge_of(world_path))
     roadmap = build_roadmap(world.map, config.roadmap) if world.challenge == "hospital" else None
     save_png(out, draw_world(world, roadmap, config))
     return world, roadmap

@@ -33,10 +33,9 @@ from emc.geometry import FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y, Pose, wrap_angle
 from emc.perceptor.memory import with_hidden_side
 from emc.perceptor.types import Exit
 from emc.planner import escape as geo
-from emc.planner.free_roadmap import raster_links_clear
 from emc.planner.graph import Graph
-from emc.planner.roadmap import build_roadmap, cabinet_visit_pose, min_segment_distance
-from emc.segments import segment_distance
+from emc.planner.roadmap import build_roadmap, cabinet_visit_pose
+from emc.planner.route import door_in_front, straight_reach
 from emc.world_model import Mode, Status, WorldModel
 
 CARROT_LEAD = 0.6  # m ahead on the corridor axis
@@ -121,25 +120,12 @@ class PathPlanner:
 
     def _shut_door_ahead(self, world: WorldModel, pose: Pose) -> int | None:
         """A doorway seen shut, not asked yet, that the route crosses next, with the robot in
-        front of it: within door_request_distance of its line, and within its width along it."""
+        front of it (route.door_in_front)."""
         pending = [d for d in sorted(world.shut_doors) if self._may_ask(world, d)]
-        if not pending:
-            return None
-        here = np.array((pose.x, pose.y))
-        nodes = self.graph.roadmap.nodes
-        ahead = np.vstack([here[None], nodes[self._route[self._index:self._index + 2]]])
-        reach = self.config.hospital.door_request_distance
-        for d in pending:
-            p0, p1 = world.global_map.door_segments()[d]
-            width = float(np.hypot(*(p1 - p0)))
-            along_unit = (p1 - p0) / width
-            rel = here - (p0 + p1) / 2
-            across = abs(float(rel[0] * along_unit[1] - rel[1] * along_unit[0]))
-            along = abs(float(rel @ along_unit))
-            crosses = segment_distance(ahead[:-1], ahead[1:], p0, p1).min() <= 0.0 if len(ahead) > 1 else False
-            if crosses and across <= reach and along <= width / 2:
-                return d
-        return None
+        ahead = self.graph.roadmap.nodes[self._route[self._index:self._index + 2]]
+        h = self.config.hospital
+        return door_in_front(np.array((pose.x, pose.y)), ahead, world.global_map.door_segments(), pending,
+                             h.door_request_distance, h.door_request_margin)
 
     def _plan(self, world: WorldModel, pose: Pose) -> None:
         route = self._route_to_cabinet(world, pose)
@@ -193,29 +179,16 @@ class PathPlanner:
 
     def _shortcut(self, here: np.ndarray) -> None:
         """Head for the farthest of the next `shortcut_nodes` nodes of the route that the robot
-        can drive to straight, keeping the roadmap's clearance (near the end node only that
-        node's own, as a link): a route over a grid of nodes becomes a few straight legs, each
-        driven at full speed on the diagonal, instead of a zig-zag from node to node."""
+        can drive to straight (route.straight_reach): a route over a grid of nodes becomes a
+        few straight legs, each driven at full speed on the diagonal, instead of a zig-zag."""
         cmap = self.graph.roadmap.clearance
         last = len(self._route) - 1
         if cmap is None or self._index >= last:
             return
-        c = self.config.hospital.shortcut_clearance
         ahead = np.arange(self._index + 1, min(last, self._index + self.config.hospital.shortcut_nodes) + 1)
-        nodes = self.graph.roadmap.nodes[[self._route[k] for k in ahead]]
-        if self.graph.broken or self.graph.blocked:   # never cut across what was seen blocking the way
-            seen = self.graph.obstacles()[len(self.graph.walls):]
-            ok_seen = min_segment_distance(np.repeat(here[None], len(nodes), axis=0), nodes, seen) > c \
-                if len(seen) else np.ones(len(nodes), dtype=bool)
-        else:
-            ok_seen = np.ones(len(nodes), dtype=bool)
-        own_here = np.full(len(nodes), min(c, float(cmap.at(here[None])[0])))
-        own_end = np.minimum(cmap.at(nodes), c)
-        clear = raster_links_clear(cmap, np.repeat(here[None], len(nodes), axis=0), nodes, np.full(len(nodes), c), c,
-                                   own_here, own_end) & ok_seen
-        # the farthest clear one, with every node before it clear too (no shortcut round a corner
-        # that a nearer node was there to turn)
-        reach = int(np.argmin(clear)) if not clear.all() else len(clear)
+        seen = self.graph.obstacles()[len(self.graph.walls):]   # never cut across what blocked the way
+        reach = straight_reach(cmap, here, self.graph.roadmap.nodes[[self._route[k] for k in ahead]],
+                               self.config.hospital.shortcut_clearance, seen)
         if reach > 0:
             k = int(ahead[reach - 1])
             self._from_node = self._route[k - 1]
@@ -296,7 +269,11 @@ class PathPlanner:
         self.graph.reset_links()
         self._break_shut_doors(world)
         if world.shut_doors and self._route_to_cabinet(world, pose) is None:
+            # forget the doors asked too: one that stayed shut may open when asked again from
+            # better in front of it
             world.shut_doors = set()
+            world.doors_requested.clear()
+            world.doors_refused.clear()
             self.graph.reset_links()
         world.broken_links = set(self.graph.broken)
         world.planner_status = Status.STATE_DONE

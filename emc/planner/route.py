@@ -1,0 +1,51 @@
+"""Two questions the path planner asks of the way ahead while it follows a route, as pure
+functions: how far along the route can the robot drive straight (`straight_reach`), and is
+it standing in front of a shut doorway that the route crosses next (`door_in_front`)."""
+from __future__ import annotations
+
+import numpy as np
+
+from emc.planner.free_roadmap import ClearanceMap, raster_links_clear
+from emc.planner.roadmap import min_segment_distance
+from emc.segments import segment_distance
+
+
+def straight_reach(cmap: ClearanceMap, here: np.ndarray, ahead: np.ndarray, clearance: float,
+                   seen: np.ndarray) -> int:
+    """How many of the next route nodes `ahead` (K, 2), in order, the robot at `here` can drive
+    to straight, each keeping `clearance` on the raster (near that node only its own, as for a
+    link) and from every segment seen blocking the way (`seen`, (S, 2, 2)); counting stops at
+    the first that cannot be reached, so no shortcut goes round a corner that a nearer node was
+    there to turn. 0: head for the next node as planned."""
+    if len(ahead) == 0:
+        return 0
+    starts = np.repeat(np.asarray(here, dtype=float).reshape(1, 2), len(ahead), axis=0)
+    own_here = np.full(len(ahead), min(clearance, float(cmap.at(starts[:1])[0])))
+    own_end = np.minimum(cmap.at(ahead), clearance)
+    clear = raster_links_clear(cmap, starts, ahead, np.full(len(ahead), clearance), clearance, own_here, own_end)
+    if len(seen):
+        clear &= min_segment_distance(starts, ahead, seen) > clearance
+    return int(np.argmin(clear)) if not clear.all() else len(clear)
+
+
+def door_in_front(here: np.ndarray, ahead: np.ndarray, doors: np.ndarray, candidates: list[int],
+                  reach: float, margin: float = 0.0) -> int | None:
+    """The first of the candidate doorways (indices into `doors`, (D, 2, 2)) that the way from
+    `here` through the points `ahead` (K, 2) crosses, with `here` in front of it: within `reach`
+    of its line, measured square to it, and within half its width less `margin` along it from
+    its middle (the world opens a door asked from within half its width: the margin keeps a
+    request made at the edge, with a few centimetres of localisation error, from missing)."""
+    if not candidates or len(ahead) == 0:
+        return None
+    legs = np.vstack([np.asarray(here, dtype=float).reshape(1, 2), ahead])
+    for d in candidates:
+        p0, p1 = doors[d]
+        width = float(np.hypot(*(p1 - p0)))
+        along_unit = (p1 - p0) / width
+        rel = here - (p0 + p1) / 2
+        across = abs(float(rel[0] * along_unit[1] - rel[1] * along_unit[0]))
+        along = abs(float(rel @ along_unit))
+        crosses = segment_distance(legs[:-1], legs[1:], p0, p1).min() <= 0.0
+        if crosses and across <= reach and along <= max(width / 2 - margin, 0.0):
+            return d
+    return None

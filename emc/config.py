@@ -191,6 +191,8 @@ class HospitalConfig:
     shortcut_clearance: float
     shortcut_every: int
     same_block_distance: float
+    visit_margin: float
+    visit_heading: float
 
 
 @dataclass(frozen=True)
@@ -369,6 +371,8 @@ def _check_ranges(config: Config) -> None:
         "hospital.shortcut_clearance": config.hospital.shortcut_clearance,
         "hospital.shortcut_every": config.hospital.shortcut_every,
         "hospital.same_block_distance": config.hospital.same_block_distance,
+        "hospital.visit_margin": config.hospital.visit_margin,
+        "hospital.visit_heading": config.hospital.visit_heading,
     }
     for key, value in positive.items():
         if not value > 0:

@@ -34,8 +34,8 @@ from emc.perceptor.memory import with_hidden_side
 from emc.perceptor.types import Exit
 from emc.planner import escape as geo
 from emc.planner.graph import Graph
-from emc.planner.roadmap import build_roadmap, cabinet_visit_pose
-from emc.planner.route import door_in_front, straight_reach
+from emc.planner.roadmap import build_roadmap, cabinet_visit_pose, in_visit_square
+from emc.planner.route import diagonal_headings, door_in_front, straight_reach
 from emc.world_model import Mode, Status, WorldModel
 
 CARROT_LEAD = 0.6  # m ahead on the corridor axis
@@ -170,7 +170,7 @@ class PathPlanner:
         world.door_ahead = self._shut_door_ahead(world, pose)
         if world.drive_status == Status.STATE_ERROR and world.door_ahead is None:
             world.planner_status = Status.STATE_ERROR
-        elif self._index == last and self._arrived(world.next_node, pose):
+        elif self._index == last and (self._arrived(world.next_node, pose) or self._at_cabinet(world, pose)):
             world.planner_status = Status.STATE_DONE
             self._leg_broken = set()
             self._leg_blocked = []
@@ -201,6 +201,24 @@ class PathPlanner:
         return target is not None and math.hypot(target.x - pose.x, target.y - pose.y) < drive.arrive_distance \
             and abs(float(wrap_angle(target.a - pose.a))) < drive.arrive_heading
 
+    def _at_cabinet(self, world: WorldModel, pose: Pose) -> bool:
+        """Well inside the current cabinet's visit square (visit_margin from its edges) and facing
+        its front's midpoint within visit_heading: a visit the judge counts, with room for the
+        localisation's error, without creeping onto the exact pose first."""
+        cabinet = world.current_cabinet
+        if cabinet is None or world.global_map is None:
+            return False
+        h = self.config.hospital
+        square = world.global_map.cabinet_visit_square(cabinet)
+        centre = square.mean(axis=0)
+        size = float(np.linalg.norm(square[1] - square[0]))
+        inner = centre + (square - centre) * max(0.0, 1.0 - 2.0 * h.visit_margin / size)
+        if not in_visit_square(np.array([[pose.x, pose.y]]), inner)[0]:
+            return False
+        mid = world.global_map.cabinet_front(cabinet).mean(axis=0)
+        facing = math.atan2(mid[1] - pose.y, mid[0] - pose.x)
+        return abs(float(wrap_angle(facing - pose.a))) < h.visit_heading
+
     def _next_node(self, world: WorldModel, pose: Pose) -> None:
         if self._route and self._index < len(self._route) - 1:
             self._from_node = self._route[self._index]
@@ -210,24 +228,22 @@ class PathPlanner:
 
     def _publish(self, world: WorldModel, pose: Pose) -> None:
         """The path as poses: each node headed so that the robot travels on a diagonal towards
-        it (of the two, the one nearer the heading before: less to turn), the last one facing
-        the cabinet."""
+        it, the two diagonals chosen along the whole path for the least turning
+        (route.diagonal_headings), the last one facing the cabinet."""
         nodes = self.graph.roadmap.nodes
         cabinet = world.current_cabinet
-        poses = []
-        previous = np.array((pose.x, pose.y))
-        previous_heading = pose.a
-        for k, node in enumerate(self._route[self._index:], start=self._index):
-            xy = nodes[node]
-            if k == len(self._route) - 1 and cabinet is not None:
-                # stand in the visit square facing the front, far enough out to turn
-                xy, heading = cabinet_visit_pose(world.global_map, cabinet, self.config.hospital.visit_depth)
-            else:
-                travel = math.atan2(xy[1] - previous[1], xy[0] - previous[0])
-                heading = min((travel - DIAGONAL, travel + DIAGONAL),
-                              key=lambda h: abs(float(wrap_angle(h - previous_heading))))
-            poses.append(Pose(float(xy[0]), float(xy[1]), float(wrap_angle(heading))))
-            previous, previous_heading = xy, heading
+        points = [nodes[node] for node in self._route[self._index:]]
+        end = None
+        if points and cabinet is not None and self._route:
+            # stand in the visit square facing the front, far enough out to turn
+            xy, end = cabinet_visit_pose(world.global_map, cabinet, self.config.hospital.visit_depth)
+            points[-1] = xy
+        legs = np.diff(np.vstack([[pose.x, pose.y], *points]), axis=0) if points else np.zeros((0, 2))
+        free = len(points) - (1 if end is not None else 0)       # the legs whose heading is ours to choose
+        headings = list(diagonal_headings(np.arctan2(legs[:free, 1], legs[:free, 0]), pose.a, end, DIAGONAL))
+        if end is not None:
+            headings.append(end)
+        poses = [Pose(float(xy[0]), float(xy[1]), float(wrap_angle(h))) for xy, h in zip(points, headings)]
         world.path = poses
         world.next_node = poses[0] if poses else None
         world.destination = poses[-1] if poses else None

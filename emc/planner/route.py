@@ -49,3 +49,35 @@ def door_in_front(here: np.ndarray, ahead: np.ndarray, doors: np.ndarray, candid
         if crosses and across <= reach and along <= max(width / 2 - margin, 0.0):
             return d
     return None
+
+
+def diagonal_headings(travel: np.ndarray, start: float, end: float | None, offset: float) -> np.ndarray:
+    """A heading for each leg of a path travelled in directions `travel` (K,) such that the
+    robot drives each leg on one of its diagonals (heading = travel -/+ offset), turning as
+    little as possible in all: from `start`, leg to leg, and to `end` (the heading wanted at the
+    last node, None: free). A per-axis capped holonomic base is fastest on its diagonals, and
+    with the right one of the two before a corner it takes a 90 degree corner without turning
+    at all (from 45 degrees to its left to 45 degrees to its right). Exact: dynamic programming
+    over the two choices per leg."""
+    travel = np.asarray(travel, dtype=float).reshape(-1)
+    if len(travel) == 0:
+        return travel
+    options = np.stack((travel - offset, travel + offset), axis=1)          # (K, 2)
+
+    def turn(a, b):
+        return np.abs((np.asarray(a) - np.asarray(b) + np.pi) % (2 * np.pi) - np.pi)
+
+    cost = turn(options[0], start)                                         # (2,)
+    back = np.zeros((len(travel), 2), dtype=int)
+    for k in range(1, len(travel)):
+        step = cost[:, None] + turn(options[k][None, :], options[k - 1][:, None])   # from i to j
+        back[k] = np.argmin(step, axis=0)
+        cost = step[back[k], np.arange(2)]
+    if end is not None:
+        cost = cost + turn(options[-1], end)
+    choice = int(np.argmin(cost))
+    out = np.empty(len(travel))
+    for k in range(len(travel) - 1, -1, -1):
+        out[k] = options[k, choice]
+        choice = back[k, choice]
+    return (out + np.pi) % (2 * np.pi) - np.pi

@@ -40,6 +40,8 @@ class PerceptorConfig:
     min_fit_inliers: float
     align_beam_stride: int
     align_every: int
+    search_after: float
+    search_after_turn: float
     door_tolerance: float
     door_min_share: float
     door_bin: float
@@ -334,6 +336,8 @@ def _check_ranges(config: Config) -> None:
         "robot.max_va": config.robot.max_va,
         "perceptor.proximity_radius": config.perceptor.proximity_radius,
         "perceptor.align_every": config.perceptor.align_every,
+        "perceptor.search_after": config.perceptor.search_after,
+        "perceptor.search_after_turn": config.perceptor.search_after_turn,
         "perceptor.align_beam_stride": config.perceptor.align_beam_stride,
         "perceptor.surroundings_radius": config.perceptor.surroundings_radius,
         "scan.gap_distance": config.scan.gap_distance,

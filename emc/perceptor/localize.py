@@ -357,7 +357,8 @@ class Alignment(NamedTuple):
     searched: bool      # the cheap refinement was not enough: the correction was searched for
 
 
-def align(points: np.ndarray, field: DistanceField, predicted: Pose, config: LocalizeConfig) -> Alignment:
+def align(points: np.ndarray, field: DistanceField, predicted: Pose, config: LocalizeConfig,
+          search_when_unclear: bool = True) -> Alignment:
     """One tick of tracking from the odometry-predicted pose.
 
     `refine` from the prediction with `align_iterations` steps; accepted when at least
@@ -367,11 +368,16 @@ def align(points: np.ndarray, field: DistanceField, predicted: Pose, config: Loc
     correction may be a wrong local minimum, so every plausible correction is searched:
     the exhaustive search of `global_fit` over positions within `max_jump` and headings
     within `max_jump_angle` of the prediction, taken only if it is unique there. If it is
-    not, the pose is the prediction: one bad scan never throws the estimate off."""
+    not, the pose is the prediction: one bad scan never throws the estimate off. With
+    `search_when_unclear` False (the odometry has hardly moved since the last good alignment),
+    a scan with too few points on the map (a person filling the view) keeps the prediction
+    without searching; a scan that fits well with a large correction is still searched."""
     pose, share, _ = refine(points, field, predicted, config, config.align_iterations)
     if (share >= config.min_inliers and math.hypot(pose.x - predicted.x, pose.y - predicted.y) <= config.verify_jump
             and abs(float(wrap_angle(pose.a - predicted.a))) <= config.verify_jump_angle):
         return Alignment(pose, share, True, False)
+    if share < config.min_inliers and not search_when_unclear:
+        return Alignment(predicted, share, False, False)
     r = config.max_jump
     window = np.array([[predicted.x - r, predicted.y - r], [predicted.x + r, predicted.y - r],
                        [predicted.x + r, predicted.y + r], [predicted.x - r, predicted.y + r]])

@@ -33,6 +33,10 @@ from emc.perceptor.types import LocalMap
 from emc.world_model import Mode, Status, WorldModel
 
 
+def _moved_beyond(pose: Pose, since: Pose, distance: float, turn: float) -> bool:
+    return math.hypot(pose.x - since.x, pose.y - since.y) > distance or abs(float(wrap_angle(pose.a - since.a))) > turn
+
+
 class Perceptor:
     def __init__(self, config: Config):
         self.config = config
@@ -43,6 +47,7 @@ class Perceptor:
         self._points = np.empty((0, 2))          # this scan's valid beams, robot frame
         self._memory = Memory()                  # clutter seen and now behind the robot (zero frame)
         self._map_walls: np.ndarray | None = None  # the global map's walls and cabinets (S, 2, 2)
+        self._aligned_at: Pose | None = None     # the odometry pose (zero frame) of the last accepted alignment
 
     def step(self, world: WorldModel) -> None:
         mode = world.perceptor_mode
@@ -177,9 +182,15 @@ class Perceptor:
         doors = world.global_map.door_segments()
         if len(doors):
             points = points[off_doorways(predicted.transform_points(points), doors, p.door_tolerance)]
-        pose, inliers, accepted, searched = localize.align(points, self._distance_field(world), predicted, c)
+        # a scan the map explains badly (a person right in front) right after a good alignment,
+        # with the odometry hardly moved since, is clutter, not an odometry error worth a search
+        moved = self._aligned_at is None or _moved_beyond(world.pose, self._aligned_at, p.search_after,
+                                                         p.search_after_turn)
+        pose, inliers, accepted, searched = localize.align(points, self._distance_field(world), predicted, c,
+                                                           search_when_unclear=moved)
         world.fit_searches += int(searched)
         if accepted:
+            self._aligned_at = world.pose
             # odometry drifts by millimetres per tick: a larger correction is followed only a
             # step at a time, so that a scan the map explains badly (a person right in front,
             # a shut door that continues a wall) cannot drag the estimate away

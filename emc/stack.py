@@ -15,5 +15,5 @@ def build_blocks(challenge: str, config: Config) -> list:
     if challenge == "escape":
         task = EscapeTaskManager(config.escape)
     else:
-        task = HospitalTaskManager(config.hospital, fit_spot_changed=perceptor.forget_fit_spot)
+        task = HospitalTaskManager(config.hospital)
     return [perceptor, PathPlanner(config), DriveController(config.drive, config.robot), task]

@@ -43,6 +43,7 @@ class Perceptor:
         self._field: localize.DistanceField | None = None
         self._fit_clouds: list[np.ndarray] = []   # zero-frame points of the scans seen while fitting
         self._fit_heading: float | None = None    # heading at the last fit attempt
+        self._fit_origin: Pose | None = None      # zero-frame pose of the first scan gathered for the fit
         self._scans = 0
         self._points = np.empty((0, 2))          # this scan's valid beams, robot frame
         self._memory = Memory()                  # clutter seen and now behind the robot (zero frame)
@@ -151,29 +152,29 @@ class Perceptor:
         return self._field
 
     def _fit(self, world: WorldModel) -> None:
-        """Fit on the first scan; while it is not unique, gather the scans of the turn and
-        try again every `fit_retry_turn` radians."""
+        """Fit on the first scan; while it is not unique, gather the scans of the turn (and of
+        the turns from other spots the task manager moves it to) and try again every
+        `fit_retry_turn` radians. The scans are gathered in the zero frame and fitted in the
+        frame of the first one, whose pose lies in the start area however far the robot has
+        moved since: a view that looks the same turned round (a symmetric hallway) is told
+        apart by what the robot saw from where it went."""
         c, p = self.config.localize, self.config.perceptor
         points = self._points[:: p.fit_beam_stride]
+        if self._fit_origin is None:
+            self._fit_origin = world.pose
         self._fit_clouds.append(world.pose.transform_points(points))
         if self._fit_heading is not None and abs(float(wrap_angle(world.pose.a - self._fit_heading))) < p.fit_retry_turn:
             return
         self._fit_heading = world.pose.a
-        cloud = world.pose.inverse().transform_points(np.concatenate(self._fit_clouds))
-        field = self._distance_field(world)
-        result = localize.global_fit(cloud, field, world.global_map.start_area, c)
+        cloud = self._fit_origin.inverse().transform_points(np.concatenate(self._fit_clouds))
+        result = localize.global_fit(cloud, self._distance_field(world), world.global_map.start_area, c)
         world.fit_searches += 1
         world.fit_score = result.score
         if result.unique and result.inliers >= p.min_fit_inliers:
-            world.map_from_zero = result.pose.compose(world.pose.inverse())
-            world.map_pose = result.pose
+            world.map_from_zero = result.pose.compose(self._fit_origin.inverse())
+            world.map_pose = world.map_from_zero.compose(world.pose)
             world.fit_time = world.time
             self._fit_clouds.clear()
-
-    def forget_fit_spot(self) -> None:
-        """Start gathering afresh (the robot moved to another spot of the start area)."""
-        self._fit_clouds.clear()
-        self._fit_heading = None
 
     def _align(self, world: WorldModel) -> None:
         c, p = self.config.localize, self.config.perceptor

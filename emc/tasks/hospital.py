@@ -38,11 +38,10 @@ E, I = Mode.MODE_EXECUTE, Mode.MODE_IDLE
 
 
 class HospitalTaskManager(TableTaskManager):
-    def __init__(self, config: HospitalConfig, fit_spot_changed=None):
+    def __init__(self, config: HospitalConfig):
         self.config = config
         self.fit_turns = 0
         self.replans = 0
-        self._fit_spot_changed = fit_spot_changed  # the perceptor starts gathering afresh
         phases = [
             Phase("INIT", Mode.MODE_INIT, I, I),
             Phase("FIT", Mode.PC_MODE_FIT, Mode.PP_MODE_ROTATE, E),
@@ -68,7 +67,7 @@ class HospitalTaskManager(TableTaskManager):
             Transition("FIT", planner_done, "FIT_MOVE", "a full turn without a unique fit", self.count_fit_turn),
             Transition("FIT_MOVE", perceptor_done, "PLAN", "fitted on the map"),
             Transition("FIT_MOVE", lambda w: w.planner_status in (Status.STATE_DONE, Status.STATE_ERROR), "FIT",
-                       "at another spot", self.new_fit_spot),
+                       "at another spot"),
             Transition("PLAN", lambda w: planner_error(w) and self.replans >= config.max_replans, "ERROR",
                        "no path to the cabinet, even with every link open"),
             Transition("PLAN", planner_error, "RESET", "no path left: open the broken links", self.count_replan),
@@ -113,10 +112,6 @@ class HospitalTaskManager(TableTaskManager):
 
     def plan_found(self, world: WorldModel) -> None:
         self.replans = 0  # only "no path" again and again, right after resets, is hopeless
-
-    def new_fit_spot(self, world: WorldModel) -> None:
-        if self._fit_spot_changed is not None:
-            self._fit_spot_changed()
 
     def request_door(self, world: WorldModel) -> None:
         world.door_request = True

@@ -40,6 +40,7 @@ class PerceptorConfig:
     min_fit_inliers: float
     align_beam_stride: int
     align_every: int
+    memory_every: int
     search_after: float
     search_after_turn: float
     door_tolerance: float
@@ -192,6 +193,7 @@ class HospitalConfig:
     shortcut_nodes: int
     shortcut_clearance: float
     shortcut_every: int
+    heading_horizon: int
     same_block_distance: float
     visit_margin: float
     visit_heading: float
@@ -336,6 +338,7 @@ def _check_ranges(config: Config) -> None:
         "robot.max_va": config.robot.max_va,
         "perceptor.proximity_radius": config.perceptor.proximity_radius,
         "perceptor.align_every": config.perceptor.align_every,
+        "perceptor.memory_every": config.perceptor.memory_every,
         "perceptor.search_after": config.perceptor.search_after,
         "perceptor.search_after_turn": config.perceptor.search_after_turn,
         "perceptor.align_beam_stride": config.perceptor.align_beam_stride,
@@ -374,6 +377,7 @@ def _check_ranges(config: Config) -> None:
         "hospital.shortcut_nodes": config.hospital.shortcut_nodes,
         "hospital.shortcut_clearance": config.hospital.shortcut_clearance,
         "hospital.shortcut_every": config.hospital.shortcut_every,
+        "hospital.heading_horizon": config.hospital.heading_horizon,
         "hospital.same_block_distance": config.hospital.same_block_distance,
         "hospital.visit_margin": config.hospital.visit_margin,
         "hospital.visit_heading": config.hospital.visit_heading,

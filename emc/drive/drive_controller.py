@@ -21,6 +21,7 @@ HALF_X, HALF_Y = FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y
 # what is tried, in turn, when the commanded motion would bring a point within the guard
 # margin: (share of the velocity, keep the turn)
 SWEEP_FALLBACKS = ((1.0, True), (1.0, False), (0.5, False), (0.25, False), (0.0, True))
+NEW_TARGET = 0.5  # m: a target this far from the last one is a new one (progress towards it starts afresh)
 
 
 class DriveController:
@@ -107,7 +108,9 @@ class DriveController:
 
     def _blocked(self, world: WorldModel, target: Pose, remaining: float, rel: Pose) -> bool:
         """No progress towards this target for blocked_time, or the target is occupied."""
-        if self._target is None or not _same(self._target, target, tolerance=0.5):  # a new target, not a moving one
+        # a new target, not a moving one: its place moved on (a heading that flips between the two
+        # diagonals as the robot moves round something is the same target)
+        if self._target is None or math.hypot(self._target.x - target.x, self._target.y - target.y) >= NEW_TARGET:
             self._target, self._best, self._best_time = target, remaining, world.time
         if remaining < self._best - self.config.blocked_progress:
             self._best, self._best_time = remaining, world.time

@@ -105,12 +105,13 @@ class Perceptor:
         is remembered with its hidden side."""
         p = self.config.perceptor
         reach = radius + p.memory_reach
-        seen = self._points[np.hypot(self._points[:, 0], self._points[:, 1]) < reach][:: p.memory_stride]
-        if world.map_from_zero is not None and len(seen):
-            on_map = self._distance_field(world).lookup(world.map_pose.transform_points(seen)) < p.memory_off_map
-            seen = seen[~on_map]
-        seen = with_hidden_side(seen, p.memory_depth, p.memory_depth_step)
-        self._memory = remember(self._memory, world.pose, world.laser, seen, world.time, reach, p.memory_max_age)
+        if self._scans % p.memory_every == 0:   # what the laser saw changes little from scan to scan
+            seen = self._points[np.hypot(self._points[:, 0], self._points[:, 1]) < reach][:: p.memory_stride]
+            if world.map_from_zero is not None and len(seen):
+                on_map = self._distance_field(world).lookup(world.map_pose.transform_points(seen)) < p.memory_off_map
+                seen = seen[~on_map]
+            seen = with_hidden_side(seen, p.memory_depth, p.memory_depth_step)
+            self._memory = remember(self._memory, world.pose, world.laser, seen, world.time, reach, p.memory_max_age)
         return recalled(self._memory, world.pose, world.laser, radius)
 
     def _remember_behind(self, world: WorldModel) -> None:

@@ -240,7 +240,11 @@ class PathPlanner:
             points[-1] = xy
         legs = np.diff(np.vstack([[pose.x, pose.y], *points]), axis=0) if points else np.zeros((0, 2))
         free = len(points) - (1 if end is not None else 0)       # the legs whose heading is ours to choose
-        headings = list(diagonal_headings(np.arctan2(legs[:free, 1], legs[:free, 0]), pose.a, end, DIAGONAL))
+        travel = np.arctan2(legs[:free, 1], legs[:free, 0])
+        # the path is published anew every tick: only the next few legs' choices matter now
+        horizon = self.config.hospital.heading_horizon
+        near_end = end if free <= horizon else None
+        headings = list(diagonal_headings(travel[:horizon], pose.a, near_end, DIAGONAL)) + list(travel[horizon:] - DIAGONAL)
         if end is not None:
             headings.append(end)
         poses = [Pose(float(xy[0]), float(xy[1]), float(wrap_angle(h))) for xy, h in zip(points, headings)]

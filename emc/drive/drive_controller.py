@@ -21,7 +21,7 @@ HALF_X, HALF_Y = FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y
 # what is tried, in turn, when the commanded motion would bring a point within the guard
 # margin: (share of the velocity, keep the turn)
 SWEEP_FALLBACKS = ((1.0, True), (1.0, False), (0.5, False), (0.25, False), (0.0, True))
-NEW_TARGET = 0.5  # m: a target this far from the last one is a new one (progress towards it starts afresh)
+NEW_TARGET = 0.5  # m, or rad of heading: a target this far from the last one is a new one (progress afresh)
 
 
 class DriveController:
@@ -108,9 +108,7 @@ class DriveController:
 
     def _blocked(self, world: WorldModel, target: Pose, remaining: float, rel: Pose) -> bool:
         """No progress towards this target for blocked_time, or the target is occupied."""
-        # a new target, not a moving one: its place moved on (a heading that flips between the two
-        # diagonals as the robot moves round something is the same target)
-        if self._target is None or math.hypot(self._target.x - target.x, self._target.y - target.y) >= NEW_TARGET:
+        if self._target is None or not _same_target(self._target, target):  # a new target, not a moving one
             self._target, self._best, self._best_time = target, remaining, world.time
         if remaining < self._best - self.config.blocked_progress:
             self._best, self._best_time = remaining, world.time
@@ -121,6 +119,19 @@ class DriveController:
             near = np.hypot(points[:, 0] - rel.x, points[:, 1] - rel.y)
             return bool(np.any(near < self.config.target_clearance))
         return False
+
+
+def _same_target(a: Pose, b: Pose) -> bool:
+    """The same target for the blocked check: within NEW_TARGET in place and in heading, where a
+    heading a quarter turn off counts as the same (the planner heads a node on one of the robot's
+    two diagonals, and which one may flip as the robot moves round something)."""
+    if math.hypot(a.x - b.x, a.y - b.y) >= NEW_TARGET:
+        return False
+    if math.isnan(a.a) or math.isnan(b.a):
+        return math.isnan(a.a) and math.isnan(b.a)
+    quarter = math.pi / 2
+    off = (float(wrap_angle(a.a - b.a)) + quarter / 2) % quarter - quarter / 2
+    return abs(off) < NEW_TARGET
 
 
 def _same(a: Pose, b: Pose, tolerance: float = 0.05) -> bool:

@@ -109,3 +109,12 @@ def test_idle_stops():
     w.drive_mode = Mode.MODE_IDLE
     drive.step(w)
     assert (w.command.vx, w.command.vy, w.command.va) == (0.0, 0.0, 0.0)
+
+
+def test_a_target_on_the_other_diagonal_is_the_same_target_for_the_blocked_check():
+    from emc.drive.drive_controller import _same_target
+    here = Pose(1.0, 2.0, 0.3)
+    assert _same_target(here, Pose(1.1, 2.0, 0.3 + math.pi / 2))       # the other diagonal
+    assert _same_target(here, Pose(1.0, 2.0, 0.3 - math.pi / 2 + 0.1))
+    assert not _same_target(here, Pose(1.0, 2.0, 0.3 + 0.7))            # turned on: scanning on the spot
+    assert not _same_target(here, Pose(1.6, 2.0, 0.3))                  # moved on

@@ -413,3 +413,8 @@ def test_generated_hospital_heightmap_imports_to_its_own_walls_and_request_doors
         k = int(np.argmin(np.linalg.norm(our_centres - centre, axis=1)))
         assert np.linalg.norm(our_centres[k] - centre) < RES
         assert abs(math.remainder(our_headings[k] - heading, 2 * math.pi)) < 1e-6
+
+
+def test_a_missing_yaml_world_is_named_as_missing(tmp_path):
+    with pytest.raises(WorldFileError, match=r"nothere\.yaml: no such file"):
+        load_any_world(tmp_path / "nothere.yaml", "hospital")

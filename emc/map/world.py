@@ -197,6 +197,8 @@ def heightmap_world_dict(yaml_path: str | Path) -> dict:
     """The world file content of a YAML heightmap with its sidecar (the sidecar's scenario merged
     over the imported one; doors it lists in closed_doors are no longer request doors unless it
     gives request_doors itself)."""
+    if not Path(yaml_path).is_file():
+        raise WorldFileError(f"{yaml_path}: no such file")
     side = read_sidecar(yaml_path)
     src = str(sidecar_path(yaml_path))
     cabinets = side.get("cabinets", [])

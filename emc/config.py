@@ -190,6 +190,7 @@ class HospitalConfig:
     door_request_distance: float
     door_request_margin: float
     door_wait: float
+    door_request_cost: float
     shortcut_nodes: int
     shortcut_clearance: float
     shortcut_every: int
@@ -374,6 +375,7 @@ def _check_ranges(config: Config) -> None:
         "hospital.door_request_distance": config.hospital.door_request_distance,
         "hospital.door_request_margin": config.hospital.door_request_margin,
         "hospital.door_wait": config.hospital.door_wait,
+        "hospital.door_request_cost": config.hospital.door_request_cost,
         "hospital.shortcut_nodes": config.hospital.shortcut_nodes,
         "hospital.shortcut_clearance": config.hospital.shortcut_clearance,
         "hospital.shortcut_every": config.hospital.shortcut_every,

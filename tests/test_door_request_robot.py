@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from emc.config import load_config
 from emc.geometry import Pose
 from emc.planner.path_planner import PathPlanner
@@ -88,3 +90,32 @@ def test_the_task_manager_goes_round_a_door_that_stays_shut():
     world.time = 10.0 + CONFIG.hospital.door_wait
     task.step(world)
     assert world.phase == "PLAN" and world.doors_refused == {DOOR4} and world.door_ahead is None
+
+
+def test_a_doorway_still_to_be_asked_costs_a_toll_and_loses_it_once_asked():
+    planner, world = PathPlanner(CONFIG), world_at(Pose(3.3, 3.0, math.pi / 2), cabinet=2)
+    world.shut_doors = {3}
+    step(planner, world, Mode.PP_MODE_PLAN)
+    assert planner.graph.toll == {3: CONFIG.hospital.door_request_cost}
+    assert not planner.graph.broken                                  # not broken: it may open
+    world.doors_requested[3] = 0.0
+    world.doors_refused.add(3)
+    step(planner, world, Mode.PP_MODE_PLAN)
+    assert planner.graph.toll == {} and planner.graph.broken         # asked and refused: shut
+
+
+def test_a_toll_large_enough_sends_the_plan_round_the_doorway():
+    planner, world = PathPlanner(CONFIG), world_at(Pose(3.3, 3.0, math.pi / 2), cabinet=2)
+    step(planner, world, Mode.PP_MODE_PLAN)
+    graph, goal = planner.graph, planner.graph.roadmap.cabinet_nodes[2]
+    here = np.array((3.3, 3.0))
+
+    def through_door_3(path):
+        links = {tuple(sorted(map(int, graph.roadmap.links[k]))) for k in graph.roadmap.door_links[3]}
+        return any(tuple(sorted((a, b))) in links for a, b in zip(path, path[1:]))
+
+    assert through_door_3(graph.plan(here, goal))                    # the short way is through door 3
+    graph.set_toll(3, 100.0)
+    assert not through_door_3(graph.plan(here, goal))                # round by door 1 instead
+    graph.set_toll(3, None)
+    assert through_door_3(graph.plan(here, goal))

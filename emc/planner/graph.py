@@ -50,6 +50,7 @@ class Graph:
         self.broken: set[tuple[int, int]] = set()
         self.blocked: list[np.ndarray] = []        # segments seen crossing links, (2, 2) each
         self.shut: set[int] = set()                # roadmap doorways seen shut since the last reset
+        self.toll: dict[int, float] = {}           # doorway -> extra metres a plan through it costs
         self._pairs = {_pair(i, j): k for k, (i, j) in enumerate(self.links)}
         self._length = np.linalg.norm(self.nodes[self.links[:, 1]] - self.nodes[self.links[:, 0]], axis=1)
 
@@ -120,7 +121,12 @@ class Graph:
         s = n                                             # the temporary start's index
         rows = np.concatenate([self.links[use, 0], np.full(len(first), s)])
         cols = np.concatenate([self.links[use, 1], first])
-        w = np.concatenate([self._length[use], np.linalg.norm(self.nodes[first] - start, axis=1)])
+        length = self._length
+        if self.toll:
+            length = length.copy()
+            for door, extra in self.toll.items():
+                length[self.roadmap.door_links.get(door, [])] += extra
+        w = np.concatenate([length[use], np.linalg.norm(self.nodes[first] - start, axis=1)])
         graph = coo_matrix((np.maximum(w, MIN_WEIGHT), (rows, cols)), shape=(n + 1, n + 1)).tocsr()
         dist, pred = dijkstra(graph, directed=False, indices=s, return_predecessors=True)
         if not np.isfinite(dist[goal_node]):
@@ -156,6 +162,15 @@ class Graph:
         for link in self.roadmap.door_links.get(int(door), []):
             self.broken.add(_pair(*self.links[link]))
         self.shut.add(int(door))
+
+    def set_toll(self, door: int, extra: float | None) -> None:
+        """Plans through doorway `door` cost `extra` metres more (None: no more): a doorway seen
+        shut that may still open when asked is worth the walk only if going round costs more
+        than stopping there to ask and wait."""
+        if extra is None:
+            self.toll.pop(int(door), None)
+        else:
+            self.toll[int(door)] = float(extra)
 
     def open_doorway(self, door: int) -> None:
         """A doorway seen shut is seen open again (it was asked to open, or someone opened it):

@@ -42,7 +42,7 @@ def build_parser(challenge: str, description: str) -> argparse.ArgumentParser:
                             help="cabinet ids to visit, in order (their index in the map's `cabinets`)")
     default = default_world(f"{challenge}_2019.json")
     parser.add_argument("--world", default=str(default), help=f"world file (default: {default.relative_to(REPO_ROOT) if default.is_relative_to(REPO_ROOT) else default})")
-    parser.add_argument("--seed", type=int, default=0, help="random seed of the simulator (default 0)")
+    parser.add_argument("--seed", type=_seed, default=0, help="random seed of the simulator (default 0)")
     parser.add_argument("--config", help="TOML file overriding any subset of emc/config.toml")
     parser.add_argument("--report", help="write the run report (JSON) here (default: OUT/<challenge>_report.json)")
     parser.add_argument("--record", help="write a video of the run (MP4) here")
@@ -50,6 +50,17 @@ def build_parser(challenge: str, description: str) -> argparse.ArgumentParser:
     parser.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
     parser.add_argument("--quiet", action="store_true", help="no progress line and no summary")
     return parser
+
+
+def _seed(text: str) -> int:
+    """--seed: a non-negative integer (numpy's seeds are), else argparse's exit 2."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} is negative (a seed is 0 or more)")
+    return value
 
 
 def parse_cabinets(values: Sequence[str], world: World) -> list[int]:
@@ -62,6 +73,10 @@ def parse_cabinets(values: Sequence[str], world: World) -> list[int]:
             raise BadInput(f"cabinet {value!r}: not a cabinet id (an integer 0..{count - 1})") from None
         if not 0 <= cabinet < count:
             raise BadInput(f"cabinet {cabinet}: not in the map {world.path} (it has cabinets 0..{count - 1})")
+        if cabinets and cabinets[-1] == cabinet:
+            # the judge counts a repeated speak at one cabinet once: the order could never be met
+            raise BadInput(f"cabinet {cabinet}: requested twice in a row (a visit counts once; "
+                           "put another cabinet between)")
         cabinets.append(cabinet)
     return cabinets
 

@@ -154,3 +154,23 @@ def test_the_report_carries_the_robots_message_its_tick_times_and_door_requests(
     out = capsys.readouterr().out
     assert "door requests: t=12.3 s door 2, t=20.0 s no door" in out
     assert "robot: no path to cabinet 3" in out
+
+
+def test_a_cabinet_twice_in_a_row_is_refused(tmp_path, capsys):
+    assert hospital.main(["0", "0", "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "cabinet 0: requested twice in a row" in err, err
+    assert not (tmp_path / "out").exists()
+    # back to a cabinet later is a fine order: visited, and won
+    assert hospital.main(["0", "1", "0", "--out", str(tmp_path / "o2"), "--quiet", "--report",
+                          str(tmp_path / "r.json")]) == 0
+    assert json.loads((tmp_path / "r.json").read_text())["visited"] == [0, 1, 0]
+
+
+@pytest.mark.parametrize("seed, words", [("-5", "-5 is negative"), ("1.5", "'1.5' is not an integer")])
+def test_a_bad_seed_is_refused(tmp_path, capsys, seed, words):
+    with pytest.raises(SystemExit) as exit_:
+        hospital.main(["0", "1", "--seed", seed, "--out", str(tmp_path / "out"), "--quiet"])
+    assert exit_.value.code == 2
+    assert words in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
@@ -85,6 +86,12 @@ class GlobalMap:
         right = np.array([d[1], -d[0]])  # right-hand normal, as long as the front
         out = right if _signed_area(self.cabinet_polygon(i)) > 0 else -right
         return np.array([p0, p1, p1 + out, p0 + out])
+
+    def solid_faces(self) -> np.ndarray:
+        """(S, 2, 2) float: every static face of the map, the walls and each cabinet's edges
+        (doorways are not: any may be open)."""
+        parts = [self.wall_segments()] + [self.points[c].reshape(-1, 2, 2) for c in self.cabinets]
+        return np.concatenate(parts).astype(float).reshape(-1, 2, 2)
 
     def bounds(self) -> tuple[float, float, float, float]:
         """xmin, ymin, xmax, ymax over all points."""
@@ -392,12 +399,21 @@ def parse_map(data: dict, source: str = "<map>", challenge: str = "hospital") ->
     return gmap
 
 
+_FREE_REGIONS: "weakref.WeakKeyDictionary[GlobalMap, tuple[bytes, FreeRegion]]" = weakref.WeakKeyDictionary()
+
+
 def map_free_region(gmap: GlobalMap, area: np.ndarray) -> FreeRegion:
     """Where a disc of radius FREE_RADIUS (half the footprint's short side) can go from
     `area` among the map's walls and cabinets, doorways counted open (the contract's
-    "Thin and thick walls")."""
-    faces = [gmap.wall_segments()] + [gmap.points[c].reshape(-1, 2, 2) for c in gmap.cabinets]
-    return free_region(np.concatenate(faces).astype(float), area, FREE_RADIUS, FREE_RESOLUTION)
+    "Thin and thick walls"). Kept per map for the last area asked: the map's check and the
+    start's check flood the same region."""
+    key = np.asarray(area, dtype=float).tobytes()
+    cached = _FREE_REGIONS.get(gmap)
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    region = free_region(gmap.solid_faces(), area, FREE_RADIUS, FREE_RESOLUTION)
+    _FREE_REGIONS[gmap] = (key, region)
+    return region
 
 
 def _check_free_region(r: _Reader, key: str, gmap: GlobalMap) -> None:
@@ -483,8 +499,7 @@ def _check_start(r: _Reader, start: Pose, footprint: np.ndarray, gmap: GlobalMap
     area's free region: a start inside a thick wall or outside the map is refused."""
     body = start.transform_points(footprint)
     edges = np.stack((body, np.roll(body, -1, axis=0)), axis=1)
-    solids = [gmap.wall_segments(), *(gmap.points[c].reshape(-1, 2, 2) for c in gmap.cabinets),
-              gmap.door_segments()[list(shut)].reshape(-1, 2, 2),
+    solids = [gmap.solid_faces(), gmap.door_segments()[list(shut)].reshape(-1, 2, 2),
               *(np.stack((o, np.roll(o, -1, axis=0)), axis=1) for o in objects)]
     faces = np.concatenate(solids).astype(float).reshape(-1, 2, 2)
     where = "scenario.start"

@@ -158,11 +158,7 @@ def build_distance_field(segments: np.ndarray, resolution: float, margin: float)
 def map_segments(gmap) -> np.ndarray:
     """(S, 2, 2): the map's wall faces and every cabinet's outline. Doorways are left open:
     a door may be shut, but points on it are then rejected as not on the map."""
-    parts = [gmap.wall_segments().reshape(-1, 2, 2)]
-    for i in range(len(gmap.cabinets)):
-        poly = gmap.cabinet_polygon(i)
-        parts.append(np.stack((poly, np.roll(poly, -1, axis=0)), axis=1))
-    return np.concatenate(parts).astype(float)
+    return gmap.solid_faces()
 
 
 _REGIONS: "weakref.WeakKeyDictionary[DistanceField, tuple[float, np.ndarray, np.ndarray]]" = \

@@ -106,16 +106,16 @@ class PathPlanner:
         """Break the links through every doorway seen shut, except a doorway of the map not yet
         asked to open: the route may still lead there (at a toll), and the robot asks in front
         of it (or is asking now). A doorway seen open again is open again."""
-        for door in world.shut_doors:
-            if not self._may_ask(world, door) and door != world.door_ahead:
-                self.graph.shut_doorway(door)
+        askable = {d for d in world.shut_doors if self._may_ask(world, d)}
+        for door in world.shut_doors - askable - {world.door_ahead}:   # the one being asked is neither
+            self.graph.shut_doorway(door)
         for door in self.graph.shut - world.shut_doors:
             self.graph.open_doorway(door)
         # a doorway still to be asked costs the stop, the wait and maybe the way back: a plan
         # goes through it only when going round is longer than that
-        for door in set(self.graph.toll) | world.shut_doors:
-            pending = door in world.shut_doors and self._may_ask(world, door) and door != world.door_ahead
-            self.graph.set_toll(door, self.config.hospital.door_request_cost if pending else None)
+        pending = askable - {world.door_ahead}
+        for door in set(self.graph.toll) | pending:
+            self.graph.set_toll(door, self.config.hospital.door_request_cost if door in pending else None)
         world.broken_links = set(self.graph.broken)
 
     @staticmethod

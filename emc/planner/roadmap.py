@@ -126,9 +126,7 @@ def links_keep_clearance(a: np.ndarray, b: np.ndarray, obstacles: np.ndarray, cl
 
 def map_obstacles(gmap: GlobalMap) -> np.ndarray:
     """(K, 2, 2): every static face of the map: walls and cabinet edges (doors are not)."""
-    segs = [gmap.wall_segments().astype(float)]
-    segs += [gmap.points[c].reshape(-1, 2, 2).astype(float) for c in gmap.cabinets]
-    return np.concatenate(segs).reshape(-1, 2, 2)
+    return gmap.solid_faces()
 
 
 def _polygon_centroid(poly: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from emc.world_file import World, load_world, parse_world
+from sim.world import World, load_world, parse_world
 from sim.bound import escape_bound
 from sim.hospital_bound import hospital_bound, hospital_obstacles
 from sim.hospital_gen import generate_hospital

@@ -28,7 +28,7 @@ from pathlib import Path
 
 from emc.app import run_trial
 from emc.config import load_config
-from emc.world_file import parse_world
+from sim.world import parse_world
 from sim.bound import escape_bound
 from sim.rooms import generate_room
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from emc.app import run_trial
 from emc.config import load_config
-from emc.world_file import load_world
+from sim.world import load_world
 from sim.bound import PICO_TOP_SPEED
 from sim.hospital_bound import hospital_bound
 

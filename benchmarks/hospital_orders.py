@@ -20,7 +20,7 @@ from pathlib import Path
 
 from emc.app import run_trial
 from emc.config import load_config
-from emc.world_file import load_world
+from sim.world import load_world
 from sim.hospital_bound import hospital_bound
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -20,7 +20,7 @@ import tempfile
 
 from emc.app import run_trial
 from emc.config import load_config
-from emc.world_file import parse_world
+from sim.world import parse_world
 from sim.hospital_bound import hospital_bound
 from sim.heightmap_twin import heightmap_twin
 from sim.hospital_gen import generate_hospital

@@ -33,7 +33,7 @@ from emc.config import Config, load_config
 from emc.geometry import Pose, wrap_angle
 from emc.perceptor.localize import DistanceField, align, build_distance_field, global_fit, map_segments
 from emc.perceptor.proximity import scan_points
-from emc.world_file import parse_world
+from sim.world import parse_world
 
 ROOT = Path(__file__).resolve().parent.parent
 HOSPITAL = ROOT / "maps" / "hospital_2019.json"
@@ -118,7 +118,7 @@ def track_drive(config: Config, seed: int = 0, field: DistanceField | None = Non
     world = parse_world(hospital_data(**scenario), str(HOSPITAL), "hospital")
     if field is None:
         field = build_distance_field(map_segments(world.map), config.localize.resolution, config.localize.margin)
-    sim = Simulator(world, seed, config, realtime=False)
+    sim = Simulator(world, seed, realtime=False)
     track = Track()
     scan, odom = sim.read_laser_data(), sim.read_odometry_data()
     fit = global_fit(scan_points(scan), field, world.map.start_area, config.localize)
@@ -169,7 +169,7 @@ def first_scan_points(config: Config, start: Pose, seed: int = 0, **scenario) ->
     """Robot-frame points of the first scan of a simulator started at `start`, and its true pose."""
     from sim.simulator import Simulator
     data = hospital_data(start={"x": start.x, "y": start.y, "a": start.a}, **scenario)
-    sim = Simulator(parse_world(data, str(HOSPITAL), "hospital"), seed, config, realtime=False)
+    sim = Simulator(parse_world(data, str(HOSPITAL), "hospital"), seed, realtime=False)
     return scan_points(sim.read_laser_data()), sim.true_pose()
 
 

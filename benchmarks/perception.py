@@ -31,8 +31,9 @@ from emc.perceptor.features import identify
 from emc.perceptor.merge import merge
 from emc.perceptor.scan import fit_walls
 from emc.perceptor.types import LocalMap, Wall
-from emc.world_file import World, load_world
+from sim.world import World, load_world
 from sim.laser import cast
+from sim.settings import SimSettings
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -64,7 +65,7 @@ def build_scene(world_path: str, turn_scans: int = 40) -> Scene:
     world = load_world(world_path, "escape" if "escape" in Path(world_path).name else "hospital")
     rng = np.random.default_rng(0)
     start = world.scenario.start
-    dt = 1.0 / config.sim.laser_rate_hz
+    dt = 1.0 / SimSettings().laser_rate_hz
     local, t = LocalMap(), 0.0
     for k in range(turn_scans + 1):
         pose = Pose(start.x, start.y, start.a + 2.0 * math.pi * k / turn_scans)

@@ -48,7 +48,7 @@ from emc.perceptor.localize import build_distance_field, global_fit, map_segment
 from emc.perceptor.perceptor import Perceptor
 from emc.perceptor.proximity import scan_points
 from emc.planner.roadmap import build_roadmap
-from emc.world_file import World, parse_world
+from sim.world import World, parse_world
 from emc.world_model import Mode, WorldModel
 from sim.simulator import Simulator
 
@@ -160,11 +160,11 @@ def time_sim_steps(world: World, config: Config, ticks: int) -> list[float]:
     """Wall s of `ticks` control ticks of the simulator, the robot driving CIRCLE (a fresh
     simulator, next seed, should the circle end a run)."""
     times, seed = [], SEED
-    sim = Simulator(world, seed, config, realtime=False)
+    sim = Simulator(world, seed, realtime=False)
     while len(times) < ticks:
         if sim.ended:
             seed += 1
-            sim = Simulator(world, seed, config, realtime=False)
+            sim = Simulator(world, seed, realtime=False)
         sim.send_base_reference(*CIRCLE)
         t0 = time.perf_counter()
         sim.run_until(sim.time + TICK_S)
@@ -178,7 +178,7 @@ def time_first_fit(world: World, config: Config, repeats: int) -> tuple[list[flo
     """Wall s of building the distance field and of the first global_fit on it (a fresh field
     each repeat), from the first scan at the true start; and whether that fit was unique."""
     c = config.localize
-    sim = Simulator(world, SEED, config, realtime=False)
+    sim = Simulator(world, SEED, realtime=False)
     points = scan_points(sim.read_laser_data())[:: config.perceptor.fit_beam_stride]
     segments = map_segments(world.map)
     fields, fits, unique = [], [], False

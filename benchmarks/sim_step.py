@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from emc.config import load_config
-from emc.world_file import load_world
+from sim.world import load_world
 from sim.simulator import Simulator
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,7 +32,7 @@ def main() -> None:
     tick = 1.0 / config.loop.rate_hz
     medians = []
     for repeat in range(args.repeats):
-        sim = Simulator(world, seed=repeat, config=config)
+        sim = Simulator(world, seed=repeat)
         times = []
         for _ in range(args.steps):
             sim.send_base_reference(0.1, 0.0, 0.3)

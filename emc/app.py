@@ -17,8 +17,9 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from emc.config import Config, ConfigError, load_config
-from emc.map.world import load_any_world
-from emc.world_file import World, WorldFileError, parse_map
+from sim.world import load_any_world
+from emc.global_map import WorldFileError, parse_map
+from sim.world import World
 from emc.world_model import WorldModel
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -121,7 +122,7 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
 
     if out_dir is not None:
         Path(out_dir).mkdir(parents=True, exist_ok=True)
-    sim = Simulator(world, seed, config, requested=tuple(requested), realtime=realtime, verbose=verbose)
+    sim = Simulator(world, seed, requested=tuple(requested), realtime=realtime, verbose=verbose)
     model = WorldModel(cabinets_to_visit=list(requested))
     if challenge == "hospital":
         model.global_map = parse_map(world.robot_view, source=str(world.path), challenge=challenge)
@@ -193,7 +194,7 @@ def run(challenge: str, args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
 
     trial = run_trial(challenge, world, args.seed, config, requested, record=args.record, out_dir=out_dir,
-                      realtime=args.realtime or config.sim.realtime, verbose=not args.quiet)
+                      realtime=args.realtime, verbose=not args.quiet)
     report = dict(trial.report, world=str(args.world))
     report_path = Path(args.report) if args.report else out_dir / f"{challenge}_report.json"
     report_path.write_text(json.dumps(report, indent=2) + "\n")

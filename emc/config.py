@@ -201,23 +201,6 @@ class HospitalConfig:
 
 
 @dataclass(frozen=True)
-class SimConfig:
-    physics_dt: float
-    max_vx: float
-    max_vy: float
-    max_va: float
-    max_acc_xy: float
-    max_acc_a: float
-    laser_rate_hz: float
-    odometry_rate_hz: float
-    odometry_offset_range: float
-    standstill_speed: float
-    standstill_turn: float
-    person_pause_distance: float
-    realtime: bool
-
-
-@dataclass(frozen=True)
 class VizConfig:
     pixels_per_metre: int
     margin_px: int
@@ -252,7 +235,6 @@ class Config:
     drive: DriveConfig
     escape: EscapeConfig
     hospital: HospitalConfig
-    sim: SimConfig
     viz: VizConfig
     roadmap: RoadmapConfig
 
@@ -355,14 +337,6 @@ def _check_ranges(config: Config) -> None:
         "merge.prune_after": config.merge.prune_after,
         "merge.corner_radius": config.merge.corner_radius,
         "merge.end_noise": config.merge.end_noise,
-        "sim.physics_dt": config.sim.physics_dt,
-        "sim.max_vx": config.sim.max_vx,
-        "sim.max_vy": config.sim.max_vy,
-        "sim.max_va": config.sim.max_va,
-        "sim.max_acc_xy": config.sim.max_acc_xy,
-        "sim.max_acc_a": config.sim.max_acc_a,
-        "sim.laser_rate_hz": config.sim.laser_rate_hz,
-        "sim.odometry_rate_hz": config.sim.odometry_rate_hz,
         "viz.pixels_per_metre": config.viz.pixels_per_metre,
         "viz.record_fps": config.viz.record_fps,
         "perceptor.memory_max_age": config.perceptor.memory_max_age,

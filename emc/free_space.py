@@ -4,7 +4,7 @@ A map may draw a wall as one line (the 2019 map) or as the closed outline of a s
 (a 0.2 m wall, a pillar, a table leg: the course's later maps). Ray parity cannot tell the
 inside of such an outline from a room, but a flood can: rasterise every face, keep the
 cells farther than a disc's radius from any of them, and the free region of a place is
-what a disc there can reach. The loader (`emc.world_file`) refuses maps on it, and the
+what a disc there can reach. The loader (`emc.global_map`) refuses maps on it, and the
 roadmap (`emc.planner.roadmap`) places its nodes and checks its links on the same grid.
 
 Pure numpy/OpenCV/scipy; nothing here knows the simulator.

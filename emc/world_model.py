@@ -16,7 +16,7 @@ from emc.geometry import Pose
 from emc.io import LaserData, OdometryData
 
 if TYPE_CHECKING:
-    from emc.world_file import GlobalMap
+    from emc.global_map import GlobalMap
 
 
 class Mode(Enum):

@@ -26,8 +26,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from emc.geometry import wrap_angle
-from emc.segments import min_point_distance, point_segment_distance, segment_distance
-from emc.world_file import World
+from emc.segments import min_point_distance, segment_distance
+from sim.world import World
 from sim.visibility import RING, corner_rings, points_clear, relaxed_clearance, visible_pairs
 
 PICO_AXIS_SPEED = 0.5                               # m/s: PICO's cap on each translational axis

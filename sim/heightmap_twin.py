@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from emc.map.world import import_heightmap
-from emc.world_file import parse_world
+from sim.world import parse_world
 from sim.hospital_gen import write_world
 
 

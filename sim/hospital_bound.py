@@ -38,7 +38,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from emc.geometry import wrap_angle
-from emc.world_file import World
+from sim.world import World
 from sim.bound import HOP, PICO_TOP_SPEED, graph_nodes, obstacle_segments
 from sim.visibility import RING, points_clear, relaxed_clearance, visible_pairs
 

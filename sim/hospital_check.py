@@ -34,7 +34,7 @@ MARGIN = 0.5                       # m of raster beyond the walls' bounding box
 
 def visit_square(world: dict, k: int) -> np.ndarray:
     """(4, 2): cabinet k's visit square, on its front (first segment), away from the cabinet
-    (outside found from the cabinet's winding, as emc.world_file does)."""
+    (outside found from the cabinet's winding, as emc.global_map does)."""
     segs = cabinet_segments(world)[k]
     poly = segs[:, 0]
     p0, p1 = segs[0]

@@ -3,7 +3,7 @@
 pymunk holds the geometry and moves the bodies: walls, cabinets, shut doors and boxes
 are static shapes, the robot and the people kinematic bodies whose velocities we set
 (the robot's from the base reference, within the simulated PICO's own speed caps and
-acceleration limits, `[sim]` in the config, whatever the robot's own config says). Doors,
+acceleration limits, `sim.settings.SimSettings`: the robot's own config never reaches here). Doors,
 shut, opening on request and shutting during the run, are `sim.doors`. Every
 sub-step, pymunk's shape query tells whether the footprint touches anything: the first
 contact ends the run, as a bump ended a trial in the course. The laser is cast against
@@ -19,15 +19,15 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from emc.config import Config
 from emc.geometry import Pose
 from emc.io import LaserData, OdometryData
-from emc.world_file import World
+from sim.world import World
 from sim import judge
 from sim.doors import Doors
 from sim.laser import cast
 from sim.odometry import Odometry
 from sim.people import Walker
+from sim.settings import SimSettings
 
 EPS_T = 1e-9  # s: time comparisons on sums of float sub-steps
 
@@ -72,11 +72,11 @@ class SimClock:
 class Simulator:
     """Implements `emc.io.IO` over a pymunk world, and judges the run from ground truth."""
 
-    def __init__(self, world: World, seed: int, config: Config, requested: tuple[int, ...] = (),
-                 realtime: bool | None = None, verbose: bool = False):
+    def __init__(self, world: World, seed: int, settings: SimSettings | None = None, requested: tuple[int, ...] = (),
+                 realtime: bool = False, verbose: bool = False):
         self.world = world
         self.scenario = sc = world.scenario
-        self.config = config
+        self.settings = settings = SimSettings() if settings is None else settings
         self.requested = tuple(requested)
         self.verbose = verbose
         drift_rng, offset_rng, self.noise_rng, self.fault_rng = (
@@ -124,7 +124,7 @@ class Simulator:
         if sc.odometry.offset is not None:
             offset = sc.odometry.offset.as_tuple()
         else:
-            span = config.sim.odometry_offset_range
+            span = settings.odometry_offset_range
             offset = (float(offset_rng.uniform(-span, span)), float(offset_rng.uniform(-span, span)),
                       float(offset_rng.uniform(-math.pi, math.pi)))
         self.odometry = Odometry(scale, offset)
@@ -141,7 +141,7 @@ class Simulator:
         self.reason: str | None = None
         self.collisions = 0
         self.distance = 0.0
-        self.standstill = judge.Standstill(config.sim.standstill_speed, config.sim.standstill_turn)
+        self.standstill = judge.Standstill(settings.standstill_speed, settings.standstill_turn)
         self.localization = judge.LocalizationError()
         self.visited: list[int] = []
         self.spoken: list[dict] = []
@@ -155,7 +155,7 @@ class Simulator:
         self._next_laser = 0.0
         self._next_odom = 0.0
         self._publish_sensors()
-        self.clock = SimClock(self, config.sim.realtime if realtime is None else realtime)
+        self.clock = SimClock(self, realtime)
 
     # ----------------------------------------------------------------- IO protocol
     def read_laser_data(self) -> LaserData | None:
@@ -168,7 +168,7 @@ class Simulator:
 
     def send_base_reference(self, vx: float, vy: float, va: float) -> None:
         values = [float(v) if math.isfinite(v) else 0.0 for v in (vx, vy, va)]  # a NaN command is no command
-        caps = (self.config.sim.max_vx, self.config.sim.max_vy, self.config.sim.max_va)
+        caps = (self.settings.max_vx, self.settings.max_vy, self.settings.max_va)
         self.command = tuple(max(-c, min(c, v)) for v, c in zip(values, caps))
 
     def speak(self, text: str) -> None:
@@ -231,7 +231,7 @@ class Simulator:
 
     # ----------------------------------------------------------------- stepping
     def run_until(self, t: float) -> None:
-        dt_max = self.config.sim.physics_dt
+        dt_max = self.settings.physics_dt
         while not self.ended and self.time < t - EPS_T:
             self.step(min(dt_max, t - self.time))
 
@@ -253,7 +253,7 @@ class Simulator:
             self._publish_sensors()
 
     def _drive_robot(self, dt: float) -> None:
-        limits = (self.config.sim.max_acc_xy * dt, self.config.sim.max_acc_xy * dt, self.config.sim.max_acc_a * dt)
+        limits = (self.settings.max_acc_xy * dt, self.settings.max_acc_xy * dt, self.settings.max_acc_a * dt)
         self.velocity = np.array([v + max(-lim, min(lim, c - v)) for v, c, lim in zip(self.velocity, self.command, limits)])
         c, s = math.cos(self.robot_body.angle), math.sin(self.robot_body.angle)
         vx, vy, va = self.velocity
@@ -261,7 +261,7 @@ class Simulator:
         self.robot_body.angular_velocity = va
 
     def _move_people(self, dt: float) -> None:
-        pause = self.config.sim.person_pause_distance
+        pause = self.settings.person_pause_distance
         rx, ry = self.robot_body.position
         for person, walker, body in zip(self.scenario.people, self.walkers, self.people_bodies):
             position, direction = walker.state()
@@ -338,9 +338,9 @@ class Simulator:
     def _publish_sensors(self) -> None:
         if self.time >= self._next_odom - EPS_T:
             self._odom = OdometryData(*self.odometry.reading(), timestamp=self.time)
-            self._next_odom += 1.0 / self.config.sim.odometry_rate_hz
+            self._next_odom += 1.0 / self.settings.odometry_rate_hz
         if self.time >= self._next_laser - EPS_T:
-            self._next_laser += 1.0 / self.config.sim.laser_rate_hz
+            self._next_laser += 1.0 / self.settings.laser_rate_hz
             if not any(t0 <= self.time < t1 for t0, t1 in self.scenario.faults.laser_dropout):
                 self._laser = self._scan()
 

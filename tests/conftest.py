@@ -13,7 +13,7 @@ import numpy as np
 
 from emc.config import load_config
 from emc.geometry import Pose
-from emc.world_file import parse_world
+from sim.world import parse_world
 
 # A finish line no robot in these tests can reach: escape worlds need one.
 FAR_FINISH_LINE = [[-1000.0, 1000.0], [1000.0, 1000.0]]
@@ -53,11 +53,10 @@ def make_world(data: dict, challenge: str = "escape"):
     return parse_world(data, "<test>", challenge)
 
 
-def make_sim(data: dict, challenge: str = "escape", seed: int = 0, config=None, **kwargs):
-    """A Simulator over `make_world(data, challenge)` with the shipped config (never real time)."""
+def make_sim(data: dict, challenge: str = "escape", seed: int = 0, settings=None, **kwargs):
+    """A Simulator over `make_world(data, challenge)` with the simulator's default settings (never real time)."""
     from sim.simulator import Simulator
-    return Simulator(make_world(data, challenge), seed, CONFIG if config is None else config,
-                     realtime=False, **kwargs)
+    return Simulator(make_world(data, challenge), seed, settings, realtime=False, **kwargs)
 
 
 def drive(sim, vx: float, vy: float, va: float, duration: float) -> None:

@@ -6,7 +6,8 @@ import ast
 from pathlib import Path
 
 EMC = Path(__file__).resolve().parents[1] / "emc"
-WIRING = {EMC / "app.py"}
+# the entry points that choose the IO or read whole worlds: the runs, and `python -m emc.map`
+WIRING = {EMC / "app.py", EMC / "map" / "__main__.py", EMC / "map" / "show.py"}
 
 
 def _imported_roots(path: Path) -> set[str]:

@@ -130,7 +130,7 @@ def test_help_names_every_option():
 def test_the_report_carries_the_robots_message_its_tick_times_and_door_requests(tmp_path, capsys):
     from emc.app import print_summary, run_trial
     from emc.config import load_config
-    from emc.world_file import load_world
+    from sim.world import load_world
     world = load_world(short_world(tmp_path, HOSPITAL, seconds=1.0), "hospital")
     trial = run_trial("hospital", world, 0, load_config(), [0, 1, 3])
     report = trial.report

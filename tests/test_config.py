@@ -19,10 +19,7 @@ def test_shipped_values():
     assert isinstance(c, Config)
     assert c.loop.rate_hz == 20.0 and isinstance(c.loop.rate_hz, float)
     assert c.robot.max_vx == 0.5 and c.robot.max_vy == 0.5 and c.robot.max_va == 1.2
-    assert c.sim.physics_dt == 0.01 and c.sim.max_acc_xy == 1.5 and c.sim.max_acc_a == 3.0
-    assert c.sim.laser_rate_hz == 20.0 and c.sim.odometry_rate_hz == 50.0
-    assert c.sim.person_pause_distance == 0.5
-    assert c.sim.realtime is False
+    assert not hasattr(c, "sim")  # the simulator's settings are its own (sim/settings.py)
     assert c.viz.pixels_per_metre == 80 and isinstance(c.viz.pixels_per_metre, int)
 
 
@@ -61,8 +58,7 @@ def test_an_unknown_key_or_section_is_named(tmp_path, text, names):
 @pytest.mark.parametrize("text,key", [
     ('[loop]\nrate_hz = "fast"\n', "loop.rate_hz"),
     ("[robot]\nmax_va = true\n", "robot.max_va"),
-    ('[sim]\nrealtime = "yes"\n', "sim.realtime"),
-    ("[sim]\nrealtime = 1\n", "sim.realtime"),
+    ('[perceptor]\nalign_every = "2"\n', "perceptor.align_every"),
     ("[viz]\npixels_per_metre = 80.5\n", "viz.pixels_per_metre"),
     ("[loop]\nrate_hz = [20.0]\n", "loop.rate_hz"),
     ("robot = 3\n", "robot"),
@@ -74,9 +70,7 @@ def test_a_wrong_type_is_named(tmp_path, text, key):
 
 
 @pytest.mark.parametrize("text,key", [("[loop]\nrate_hz = 0.0\n", "loop.rate_hz"),
-                                      ("[sim]\nphysics_dt = -0.01\n", "sim.physics_dt"),
-                                      ("[sim]\nmax_vx = 0.0\n", "sim.max_vx"),
-                                      ("[sim]\nmax_va = -1.2\n", "sim.max_va"),
+                                      ("[robot]\nmax_vx = 0.0\n", "robot.max_vx"),
                                       ("[hospital]\ntrail_spacing = 0.0\n", "hospital.trail_spacing"),
                                       ("[perceptor]\nmemory_depth = -0.1\n", "perceptor.memory_depth"),
                                       ("[perceptor]\nsurroundings_radius = 0.5\n",
@@ -105,7 +99,7 @@ def test_replace_changes_one_key_of_one_section():
     c = load_config()
     d = replace(c, "robot", max_vx=0.2)
     assert d.robot.max_vx == 0.2 and d.robot.max_vy == c.robot.max_vy
-    assert d.loop == c.loop and d.sim == c.sim
+    assert d.loop == c.loop and d.viz == c.viz
     assert c.robot.max_vx == 0.5  # the original is untouched
     with pytest.raises(TypeError):
         replace(c, "robot", max_vz=1.0)
@@ -117,11 +111,3 @@ def test_config_is_immutable():
         c.loop.rate_hz = 5.0  # type: ignore[misc]
 
 
-def test_the_simulator_follows_the_config():
-    # a lower speed cap in the simulator's own config is the cap the simulated base obeys
-    from conftest import drive, make_sim, pose, square_room
-    config = replace(load_config(), "sim", max_vx=0.2)
-    sim = make_sim(square_room(10.0, start=pose(5.0, 5.0, 0.0)), config=config)
-    drive(sim, 1.0, 0.0, 0.0, 2.0)
-    assert sim.velocity[0] == pytest.approx(0.2)
-    assert sim.command == (0.2, 0.0, 0.0)

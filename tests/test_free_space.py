@@ -10,7 +10,8 @@ import pytest
 
 from emc import hospital
 from emc.free_space import free_region
-from emc.world_file import WorldFileError, parse_world
+from emc.global_map import WorldFileError
+from sim.world import parse_world
 
 SRC = "maps/thick.json"
 WALL = 0.2

@@ -15,7 +15,7 @@ from emc.config import load_config
 from emc.planner.graph import Graph
 from emc.planner.roadmap import build_roadmap
 from emc.segments import segment_distance
-from emc.world_file import load_world
+from sim.world import load_world
 
 MAP_PATH = Path(__file__).resolve().parents[1] / "maps" / "hospital_2019.json"
 CFG = load_config().roadmap

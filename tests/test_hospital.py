@@ -25,7 +25,7 @@ import pytest
 from emc import hospital
 from emc.app import run_trial
 from emc.config import load_config
-from emc.world_file import parse_world
+from sim.world import parse_world
 
 CONFIG = load_config()
 MAPS = Path(__file__).resolve().parent.parent / "maps"

@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from emc.segments import point_segment_distance as segment_distances
-from emc.world_file import load_world
+from sim.world import load_world
 from sim.grid_outline import trace_outlines
 from sim.heightmap import BLACK, GREY, WHITE, Grid, check_closed_outlines, door_gap, index_segments, render_heightmap
 from sim.hospital_check import blocked_cells, solvability_problems, visit_square

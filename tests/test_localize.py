@@ -18,7 +18,7 @@ from emc.geometry import Pose, wrap_angle
 from emc.perceptor.localize import (OUTSIDE, DistanceField, FitResult, align, build_distance_field, global_fit,
                                     map_segments, refine)
 from emc.perceptor.proximity import scan_points
-from emc.world_file import load_world
+from sim.world import load_world
 
 ROOT = Path(__file__).resolve().parent.parent
 # the drive the benchmark measures is the one these tests bound: load it from there
@@ -178,14 +178,14 @@ def test_whole_map_search_from_a_full_turn(hospital):
     current robot frame by odometry) are not; the latest scan then polishes the heading the
     accumulated points carry odometry drift in."""
     from sim.simulator import Simulator
-    from emc.world_file import parse_world
+    from sim.world import parse_world
     field, _ = hospital
     start = Pose(4.0, 1.5, -0.3)
     points, _ = bench.first_scan_points(CONFIG, start)
     assert not global_fit(points, field, None, LOC).unique
 
     world = parse_world(bench.hospital_data(start={"x": start.x, "y": start.y, "a": start.a}), "h", "hospital")
-    sim = Simulator(world, 0, CONFIG, realtime=False)
+    sim = Simulator(world, 0, realtime=False)
     odom = sim.read_odometry_data()
     scans = [(Pose(odom.x, odom.y, odom.a), scan_points(sim.read_laser_data()))]
     turned, previous, tick = 0.0, scans[0][0], 0

@@ -14,7 +14,7 @@ import pytest
 from emc.config import load_config
 from emc.geometry import Pose
 from emc.planner.path_planner import PathPlanner
-from emc.world_file import parse_map
+from emc.global_map import parse_map
 from emc.world_model import Mode, Status, WorldModel
 
 MAP_PATH = Path(__file__).resolve().parents[1] / "maps" / "hospital_2019.json"

@@ -16,8 +16,9 @@ from scipy.sparse.csgraph import connected_components
 from emc.config import RoadmapConfig, load_config
 from emc.planner.graph import Graph
 from emc.planner.roadmap import Roadmap, build_roadmap, map_obstacles
-from emc.world_file import map_free_region
-from emc.world_file import parse_map, parse_world
+from emc.global_map import map_free_region
+from emc.global_map import parse_map
+from sim.world import parse_world
 from sim.bound import PICO_TOP_SPEED
 from sim.hospital_bound import hospital_bound, hospital_obstacles
 from sim.visibility import CAST_TOL, relaxed_clearance

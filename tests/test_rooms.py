@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from emc.world_file import load_world, parse_world
+from sim.world import load_world, parse_world
 from sim.bound import (PICO_TOP_SPEED, escape_bound, min_distance_to_walls, point_segment_distance,
                        segment_segment_distance)
 from sim.visibility import CAST_TOL, relaxed_clearance

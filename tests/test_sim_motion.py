@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from conftest import CONFIG, drive, make_sim, odom_pose, pose, square_room, stop
-from emc.config import replace
+from conftest import drive, make_sim, odom_pose, pose, square_room, stop
+from sim.settings import SimSettings
 from emc.geometry import Pose
 
 BIG = 20.0  # an empty room large enough that nothing is ever touched
@@ -256,15 +256,21 @@ def test_standstill_is_the_longest_stretch():
 
 
 def test_the_simulated_caps_are_the_simulators_own_whatever_the_robot_is_configured_to():
-    fast_robot = replace(CONFIG, "robot", max_vx=2.0, max_vy=2.0, max_va=5.0)
-    sim = make_sim(_big_room(), config=fast_robot)
+    # the Simulator takes no robot config at all: a robot asking for 2 m/s gets PICO's caps
+    sim = make_sim(_big_room())
     sim.send_base_reference(2.0, -2.0, 5.0)
     assert sim.command == (0.5, -0.5, 1.2)
     speeds = _true_speeds(sim, 150)
     assert np.all(np.abs(speeds[:, :2]) <= 0.5 + 1e-9) and np.all(np.abs(speeds[:, 2]) <= 1.2 + 1e-9)
     assert speeds[-1] == pytest.approx([0.5, -0.5, 1.2], abs=1e-9)
     # and the simulator's own settings do move them
-    slow_sim = replace(CONFIG, "sim", max_vx=0.3)
-    sim = make_sim(_big_room(), config=slow_sim)
+    sim = make_sim(_big_room(), settings=SimSettings(max_vx=0.3))
     sim.send_base_reference(2.0, 0.0, 0.0)
     assert sim.command == (0.3, 0.0, 0.0)
+
+
+def test_the_simulators_settings_are_range_checked_naming_the_key():
+    with pytest.raises(ValueError, match="sim.max_vx"):
+        SimSettings(max_vx=0.0)
+    with pytest.raises(ValueError, match="sim.physics_dt"):
+        SimSettings(physics_dt=-0.01)

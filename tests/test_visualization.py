@@ -12,7 +12,7 @@ from emc.config import VizConfig
 from emc.geometry import Pose
 from emc.io import LaserData
 from emc.visualization import Canvas, Recorder, _canvas, frame_size, render, save_png
-from emc.world_file import parse_map
+from emc.global_map import parse_map
 from emc.world_model import Twist, WorldModel
 
 CONFIG = VizConfig(pixels_per_metre=80, margin_px=30, record_fps=20.0)

@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from emc.geometry import Pose
-from emc.world_file import (GlobalMap, LaserSpec, WorldFileError, load_world, parse_map,
-                            parse_world)
+from emc.global_map import GlobalMap, WorldFileError, parse_map
+from sim.scenario import LaserSpec
+from sim.world import load_world, parse_world
 
 ROOT = Path(__file__).resolve().parents[1]
 FINALMAP = Path(__file__).resolve().parents[2] / "shared" / "reference" / "finalmap_2019.json"

@@ -12,7 +12,9 @@ import sys
 from pathlib import Path
 from typing import NoReturn, Sequence
 
-from emc.world_file import WorldFileError, parse_world
+from emc.global_map import WorldFileError
+
+from sim.world import parse_world
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from emc.world_file import WorldFileError
+from emc.global_map import WorldFileError
 
 COURSE_RESOLUTION = 0.025          # m a pixel: the course simulator's heightmaps
 DEFAULT_OCCUPIED_THRESH = 0.65     # map_server's customary thresholds (its documentation's example),

@@ -39,8 +39,8 @@ from scipy.spatial import cKDTree
 from emc.config import RoadmapConfig
 from emc.planner.free_roadmap import (ClearanceMap, candidate_links, clearance_map, narrow_nodes, open_nodes,
                                       raster_links_clear)
-from emc.segments import min_point_distance, point_segment_distance, segment_distance
-from emc.world_file import GlobalMap
+from emc.segments import min_point_distance, segment_distance
+from emc.global_map import GlobalMap
 
 TOL = 1e-9           # rounding slack on "keeps clearance"
 TOUCH = 1e-9         # segments closer than this touch (a link "crosses" a wall or a door)

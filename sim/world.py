@@ -1,0 +1,73 @@
+"""Whole worlds: a world file read and checked (the map by `emc.global_map`, the scenario by
+`sim.scenario`), and what `--world` takes: a world file or a course heightmap's YAML with
+its sidecar. The simulator gets the whole `World`; the robot only `World.robot_view`.
+"""
+from __future__ import annotations
+
+import copy
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from emc.global_map import GlobalMap, Reader, WorldFileError, parse_map
+from emc.map.world import heightmap_world_dict
+from sim.scenario import Scenario, parse_scenario
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    path: str
+    challenge: str                      # "escape" or "hospital"
+    map: GlobalMap
+    scenario: Scenario
+    robot_view: dict                    # the raw JSON without "scenario": all the robot is handed
+
+
+def parse_world(data: dict, source: str, challenge: str) -> World:
+    gmap = parse_map(data, source, challenge)
+    scenario = parse_scenario(Reader(source), data.get("scenario"), gmap, challenge)
+    robot_view = copy.deepcopy({k: v for k, v in data.items() if k != "scenario"})
+    return World(path=source, challenge=challenge, map=gmap, scenario=scenario, robot_view=robot_view)
+
+
+def _no_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict:
+    # json would silently keep the last of two equal keys; a hand-edited map should not
+    seen: dict = {}
+    for key, value in pairs:
+        if key in seen:
+            raise ValueError(f"duplicate key {key!r}")
+        seen[key] = value
+    return seen
+
+
+def load_world(path: str | Path, challenge: str) -> World:
+    """Read and check a world file; any problem (also a missing file or bad JSON) is a WorldFileError.
+    (A course heightmap with its sidecar: `emc.map.world.load_any_world`.)"""
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise WorldFileError(f"{source}: no such file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise WorldFileError(f"{source}: cannot read: {e}") from None
+    try:
+        data = json.loads(text, object_pairs_hook=_no_duplicate_keys)
+    except json.JSONDecodeError as e:
+        raise WorldFileError(f"{source}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+    except ValueError as e:
+        raise WorldFileError(f"{source}: invalid JSON: {e}") from None
+    return parse_world(data, source, challenge)
+
+
+def load_heightmap_world(yaml_path: str | Path, challenge: str) -> World:
+    """`load_world` for a .yaml/.yml: the heightmap, its sidecar, checked as any world file."""
+    return parse_world(heightmap_world_dict(yaml_path), str(yaml_path), challenge)
+
+
+def load_any_world(path: str | Path, challenge: str) -> World:
+    """What `--world` takes: a world file (JSON), or a course heightmap's map_server YAML
+    (.yaml/.yml) with its NAME.world.json sidecar. Any problem is a WorldFileError."""
+    if Path(path).suffix.lower() in (".yaml", ".yml"):
+        return load_heightmap_world(path, challenge)
+    return load_world(path, challenge)

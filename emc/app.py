@@ -137,14 +137,15 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
     progress = Progress(verbose)
     frame_period = 1.0 / config.viz.record_fps
     next_frame = [0.0]
+    saved = [0]  # snapshots written so far: numbers their files, so two never share a name
 
     def on_tick(world_model: WorldModel) -> None:
         sim.observe_estimate(world_model.map_pose)
         progress.update(world_model)
         if world_model.snapshots:
             if out_dir is not None:
-                save_snapshots(world_model, Path(out_dir), visualization.render(
-                    world_model, None, bounds, config.viz, anchor))
+                saved[0] += save_snapshots(world_model, Path(out_dir), visualization.render(
+                    world_model, None, bounds, config.viz, anchor), first=saved[0])
             world_model.snapshots.clear()
         if recorder is not None and world_model.time >= next_frame[0] - 1e-9:
             recorder.write(visualization.render(world_model, sim.truth(), bounds, config.viz, anchor))
@@ -161,6 +162,10 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
     report = _ordered({"challenge": challenge, "world": str(world.path), "seed": seed,
                        **sim.result(), "wall_time_s": round(wall, 3), "ticks": result.ticks,
                        "message": model.message, "tick_ms": loop.tick_summary(result.tick_ms)})
+    if result.error is not None:  # the operator's evidence of what failed inside the stack
+        report["traceback"] = "".join(traceback.format_exception(result.error))
+        if not report["message"]:
+            report["message"] = f"the software failed: {type(result.error).__name__}: {result.error}"
     end_png = None
     if out_dir is not None:
         end_png = Path(out_dir) / f"{challenge}_end.png"
@@ -168,14 +173,17 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
     return Trial(report, model, result.error, end_png)
 
 
-def save_snapshots(model: WorldModel, out_dir: Path, frame) -> None:
+def save_snapshots(model: WorldModel, out_dir: Path, frame, first: int = 0) -> int:
     """The proof of each cabinet visit: the scan and the pose estimate as JSON, and a PNG
-    of the local map on the global map as the robot saw it at that moment."""
+    of the local map on the global map as the robot saw it at that moment. Files are
+    numbered from `first` in the run's order, so no two visits share a name. Returns how
+    many were written."""
     from emc import visualization
-    for snap in model.snapshots:
-        stem = out_dir / f"cabinet_{snap['cabinet']}_t{snap['time']:.1f}"
+    for n, snap in enumerate(model.snapshots, start=first):
+        stem = out_dir / f"visit_{n + 1:02d}_cabinet_{snap['cabinet']}_t{snap['time']:.2f}"
         stem.with_suffix(".json").write_text(json.dumps(snap) + "\n")
         visualization.save_png(stem.with_suffix(".png"), frame[:, : frame.shape[1] // 2])
+    return len(model.snapshots)
 
 
 def run(challenge: str, args: argparse.Namespace) -> int:
@@ -220,7 +228,7 @@ def visualization_bounds(world: World) -> tuple[float, float, float, float]:
 def _ordered(report: dict) -> dict:
     keys = ["challenge", "world", "seed", "success", "reason", "sim_time_s", "wall_time_s", "ticks",
             "collisions", "distance_m", "max_standstill_s", "requested", "visited", "localization", "spoken",
-            "message", "tick_ms", "door_requests"]
+            "message", "tick_ms", "door_requests", "traceback"]
     return {k: report[k] for k in keys if k in report}
 
 

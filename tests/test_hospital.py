@@ -218,7 +218,7 @@ def test_each_visit_leaves_a_snapshot_with_scan_pose_and_png(tmp_path):
     world = parse_world(copy.deepcopy(HOSPITAL_2019), str(HOSPITAL_PATH), "hospital")
     beams = world.scenario.laser.beams
     for cabinet in DEFAULT_ORDER:
-        files = sorted(tmp_path.glob(f"cabinet_{cabinet}_t*.json"))
+        files = sorted(tmp_path.glob(f"visit_*_cabinet_{cabinet}_t*.json"))
         assert len(files) == 1, sorted(p.name for p in tmp_path.iterdir())
         snap = json.loads(files[0].read_text())
         assert snap["cabinet"] == cabinet
@@ -237,7 +237,9 @@ def test_each_visit_leaves_a_snapshot_with_scan_pose_and_png(tmp_path):
         png = files[0].with_suffix(".png")
         assert png.exists() and png.stat().st_size > 0
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert not list(tmp_path.glob("cabinet_2_t*"))              # no snapshot of a cabinet not visited
+    assert not list(tmp_path.glob("visit_*_cabinet_2_t*"))              # no snapshot of a cabinet not visited
+    order = [p.name.split("_")[3] for p in sorted(tmp_path.glob("visit_*.json"))]
+    assert order == [str(c) for c in DEFAULT_ORDER]                    # numbered in the order of the visits
     assert result.end_png is not None and result.end_png.stat().st_size > 0
 
 

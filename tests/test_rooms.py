@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from sim.world import load_world, parse_world
-from sim.bound import (PICO_TOP_SPEED, escape_bound, min_distance_to_walls, point_segment_distance,
+from emc.segments import point_segment_distance
+from sim.bound import (PICO_TOP_SPEED, escape_bound, min_distance_to_walls,
                        segment_segment_distance)
 from sim.visibility import CAST_TOL, relaxed_clearance
 from sim.rooms import describe, generate_room

@@ -1,17 +1,27 @@
 """One typed configuration: `emc/config.toml` loaded into dataclasses.
 
 A user file given with `--config` overrides any subset of the shipped keys. Unknown
-sections or keys, and values of the wrong type, raise `ConfigError` naming the key.
+sections or keys, values of the wrong type and values outside their range raise
+`ConfigError` naming the key, e.g. `roadmap.clearance: must be in (0, 2], got -1`.
+
+Every key carries its range where it is declared (`rng(lo, hi, lo_open=..., hi_open=...)`):
+wide enough that a sensible setting never meets it, tight enough that the code using the key
+cannot fail on it (no division by zero, strides and counts of at least one, shares in [0, 1],
+angles in [0, pi], distances positive and below a generous bound). A few keys are checked
+against each other as well (`_CROSS_CHECKS`: a minimum not above its maximum).
 """
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from decimal import Decimal
 from pathlib import Path
 from typing import Any, get_type_hints
 
 DEFAULT_PATH = Path(__file__).with_name("config.toml")
+PI = math.pi
 
 
 class ConfigError(ValueError):
@@ -19,208 +29,247 @@ class ConfigError(ValueError):
 
 
 @dataclass(frozen=True)
+class Range:
+    """lo .. hi, each end closed (included) unless marked open."""
+    lo: float
+    hi: float
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def __contains__(self, value: float) -> bool:
+        # written so that NaN is outside every range
+        above = value > self.lo if self.lo_open else value >= self.lo
+        below = value < self.hi if self.hi_open else value <= self.hi
+        return bool(above and below)
+
+    def __str__(self) -> str:
+        return f"{'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}{')' if self.hi_open else ']'}"
+
+
+def rng(lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False) -> Any:
+    """A dataclass field (no default: config.toml gives it) whose value must lie in lo .. hi."""
+    if not lo <= hi:
+        raise ValueError(f"rng: empty range {lo} .. {hi}")
+    return field(metadata={"range": Range(lo, hi, lo_open, hi_open)})
+
+
+def field_range(f: dataclasses.Field) -> Range | None:
+    """The range a config field was declared with (None: it has none)."""
+    return f.metadata.get("range")
+
+
+@dataclass(frozen=True)
 class LoopConfig:
-    rate_hz: float
+    rate_hz: float = rng(1.0, 1000.0)
 
 
 @dataclass(frozen=True)
 class RobotConfig:
-    max_vx: float
-    max_vy: float
-    max_va: float
+    max_vx: float = rng(0.0, 5.0, lo_open=True)      # divides in clip_per_axis
+    max_vy: float = rng(0.0, 5.0, lo_open=True)
+    max_va: float = rng(0.0, 10.0, lo_open=True)
 
 
 @dataclass(frozen=True)
 class PerceptorConfig:
-    proximity_radius: float
-    surroundings_radius: float
-    memory_spacing: float
-    fit_beam_stride: int
-    fit_retry_turn: float
-    min_fit_inliers: float
-    align_beam_stride: int
-    align_every: int
-    memory_every: int
-    search_after: float
-    search_after_turn: float
-    door_tolerance: float
-    door_min_share: float
-    door_bin: float
-    door_open_depth: float
-    map_every: int
-    align_max_step: float
-    align_max_turn: float
-    memory_max_age: float
-    memory_reach: float
-    memory_stride: int
-    memory_off_map: float
-    memory_depth: float
-    memory_depth_step: float
-    door_every: int
+    proximity_radius: float = rng(0.0, 10.0, lo_open=True)
+    surroundings_radius: float = rng(0.0, 10.0, lo_open=True)   # >= proximity_radius
+    memory_spacing: float = rng(0.001, 1.0)          # points per wall = length / spacing
+    fit_beam_stride: int = rng(1, 1000)
+    fit_retry_turn: float = rng(0.0, PI)
+    min_fit_inliers: float = rng(0.0, 1.0)
+    align_beam_stride: int = rng(1, 1000)
+    align_every: int = rng(1, 1000)
+    memory_every: int = rng(1, 1000)
+    search_after: float = rng(0.0, 10.0, lo_open=True)
+    search_after_turn: float = rng(0.0, PI, lo_open=True)
+    door_tolerance: float = rng(0.0, 1.0, lo_open=True)
+    door_min_share: float = rng(0.0, 1.0)
+    door_bin: float = rng(0.001, 1.0)                # divides (bins along a doorway)
+    door_open_depth: float = rng(0.0, 10.0)
+    map_every: int = rng(1, 10000)
+    align_max_step: float = rng(0.0, 1.0, lo_open=True)     # divides
+    align_max_turn: float = rng(0.0, PI, lo_open=True)
+    memory_max_age: float = rng(0.0, 3600.0, lo_open=True)
+    memory_reach: float = rng(0.0, 10.0)
+    memory_stride: int = rng(1, 1000)
+    memory_off_map: float = rng(0.0, 1.0)
+    memory_depth: float = rng(0.0, 2.0)
+    memory_depth_step: float = rng(0.001, 2.0)       # layers = depth / step
+    door_every: int = rng(1, 1000)
+    odometry_jump_distance: float = rng(0.0, 10.0, lo_open=True)
+    odometry_jump_turn: float = rng(0.0, 6.3, lo_open=True)
+    history_span: float = rng(0.1, 10.0)
+    history_extrapolate: float = rng(0.0, 1.0)
+    max_scan_age: float = rng(0.0, 5.0, lo_open=True)
+    lost_distance: float = rng(0.0, 100.0, lo_open=True)
+    lost_turn: float = rng(0.0, 100.0, lo_open=True)
+    relocate_radius: float = rng(0.05, 100.0)
+    relocate_growth: float = rng(1.0, 10.0)
 
 
 @dataclass(frozen=True)
 class ScanConfig:
-    gap_distance: float
-    gap_ratio: float
-    max_error: float
-    mean_error: float
-    min_points: int
-    min_length: float
-    free_beams: int
+    gap_distance: float = rng(0.0, 10.0, lo_open=True)
+    gap_ratio: float = rng(0.0, 100.0)
+    max_error: float = rng(0.0, 1.0, lo_open=True)
+    mean_error: float = rng(0.0, 1.0, lo_open=True)
+    min_points: int = rng(2, 10000)                  # a line needs two points
+    min_length: float = rng(0.0, 10.0)
+    free_beams: int = rng(1, 10000)                  # 0 would cut between every two points
 
 
 @dataclass(frozen=True)
 class MergeConfig:
-    max_angle: float
-    max_offset: float
-    max_gap: float
-    max_weight: float
-    confirm_scans: int
-    prune_after: float
-    corner_radius: float
-    end_noise: float
+    max_angle: float = rng(0.0, PI / 2, lo_open=True)
+    max_offset: float = rng(0.0, 1.0, lo_open=True)
+    max_gap: float = rng(0.0, 10.0)
+    max_weight: float = rng(0.0, 1e9, lo_open=True)
+    confirm_scans: int = rng(1, 10000)
+    prune_after: float = rng(0.0, 3600.0, lo_open=True)
+    corner_radius: float = rng(0.0, 2.0, lo_open=True)
+    end_noise: float = rng(0.0, 1.0, lo_open=True)   # divides (end_noise / hypot(end_noise, length))
 
 
 @dataclass(frozen=True)
 class FeaturesConfig:
-    corner_radius: float
-    straight_angle_deg: float
-    min_door_width: float
-    max_door_width: float
-    in_line_deg: float
-    door_match_distance: float
-    see_through_margin: float
-    see_through_min_beams: int
-    see_through_depth: float
-    see_through_share: float
-    shut_tolerance: float
-    corridor_angle_deg: float
-    corridor_min_depth: float
-    corridor_lateral_tolerance: float
+    corner_radius: float = rng(0.0, 2.0, lo_open=True)
+    straight_angle_deg: float = rng(0.0, 90.0)
+    min_door_width: float = rng(0.0, 10.0, lo_open=True)
+    max_door_width: float = rng(0.0, 10.0, lo_open=True)    # >= min_door_width
+    in_line_deg: float = rng(0.0, 90.0)
+    door_match_distance: float = rng(0.0, 10.0)
+    see_through_margin: float = rng(0.0, 0.5, hi_open=True)  # at each side: 0.5 leaves nothing
+    see_through_min_beams: int = rng(1, 10000)
+    see_through_depth: float = rng(0.0, 10.0)
+    see_through_share: float = rng(0.0, 1.0, lo_open=True)
+    shut_tolerance: float = rng(0.0, 1.0, lo_open=True)
+    corridor_angle_deg: float = rng(0.0, 90.0)
+    corridor_min_depth: float = rng(0.0, 10.0)
+    corridor_lateral_tolerance: float = rng(0.0, 10.0)
 
 
 @dataclass(frozen=True)
 class LocalizeConfig:
     """emc.perceptor.localize: the map's distance field, global_fit, refine and align."""
-    resolution: float
-    margin: float
-    open_clearance: float
-    fit_points: int
-    score_points: int
-    coarse_resolution: float
-    coarse_angle_step: float
-    truncate: float
-    see_through: float
-    min_clearance: float
-    candidates: int
-    coarse_separation_distance: float
-    coarse_separation_angle: float
-    separation_distance: float
-    separation_angle: float
-    unique_margin: float
-    unique_inlier_margin: float
-    unique_ratio: float
-    refine_iterations: int
-    align_iterations: int
-    reject_distance: float
-    reject_tight: float
-    huber: float
-    back_face: float
-    inlier_distance: float
-    min_inliers: float
-    verify_jump: float
-    verify_jump_angle: float
-    max_jump: float
-    max_jump_angle: float
+    resolution: float = rng(0.002, 0.2)              # finer: the field's arrays grow past 100 MB
+    margin: float = rng(0.0, 10.0, lo_open=True)
+    open_clearance: float = rng(0.0, 2.0, lo_open=True)
+    fit_points: int = rng(10, 100000)
+    score_points: int = rng(10, 100000)
+    coarse_resolution: float = rng(0.0, 1.0, lo_open=True)
+    coarse_angle_step: float = rng(0.005, PI)        # headings tried = 2 pi / step
+    truncate: float = rng(0.0, 10.0, lo_open=True)
+    see_through: float = rng(0.0, 10.0)
+    min_clearance: float = rng(0.0, 1.0)
+    candidates: int = rng(1, 10000)
+    coarse_separation_distance: float = rng(0.0, 10.0)
+    coarse_separation_angle: float = rng(0.0, PI)
+    separation_distance: float = rng(0.0, 10.0)
+    separation_angle: float = rng(0.0, PI)
+    unique_margin: float = rng(0.0, 10.0)
+    unique_inlier_margin: float = rng(0.0, 1.0)
+    unique_ratio: float = rng(0.0, 10.0)
+    refine_iterations: int = rng(1, 1000)
+    align_iterations: int = rng(1, 1000)
+    reject_distance: float = rng(0.0, 10.0, lo_open=True)
+    reject_tight: float = rng(0.0, 10.0, lo_open=True)      # <= reject_distance
+    huber: float = rng(0.0, 1.0, lo_open=True)       # divides (huber / max(|r|, huber))
+    back_face: float = rng(0.0, 1.0)
+    inlier_distance: float = rng(0.0, 10.0, lo_open=True)
+    min_inliers: float = rng(0.0, 1.0)
+    verify_jump: float = rng(0.0, 10.0)              # <= max_jump
+    verify_jump_angle: float = rng(0.0, PI)          # <= max_jump_angle
+    max_jump: float = rng(0.0, 10.0, lo_open=True)
+    max_jump_angle: float = rng(0.0, PI, lo_open=True)
 
 
 @dataclass(frozen=True)
 class DriveConfig:
-    max_speed: float
-    slow_radius: float
-    repulsion_influence: float
-    repulsion_gain: float
-    guard_margin: float
-    guard_deceleration: float
-    guard_latency: float
-    heading_gain: float
-    turn_lookahead: float
-    blind_margin: float
-    blind_speed: float
-    slide_below: float
-    slide_directions: int
-    slide_max_angle: float
-    blind_heading_error: float
-    arrive_distance: float
-    arrive_heading: float
-    blocked_time: float
-    blocked_progress: float
-    target_clearance: float
+    max_speed: float = rng(0.0, 10.0, lo_open=True)
+    slow_radius: float = rng(0.0, 10.0, lo_open=True)        # divides
+    repulsion_influence: float = rng(0.0, 10.0, lo_open=True)  # divides
+    repulsion_gain: float = rng(0.0, 10.0)
+    guard_margin: float = rng(0.0, 1.0)
+    guard_deceleration: float = rng(0.0, 100.0, lo_open=True)  # divides
+    guard_latency: float = rng(0.0, 10.0)
+    heading_gain: float = rng(0.0, 100.0, lo_open=True)
+    turn_lookahead: float = rng(0.0, 10.0)
+    blind_margin: float = rng(0.0, PI)
+    blind_speed: float = rng(0.0, 10.0, lo_open=True)
+    slide_below: float = rng(0.0, 1.0)
+    slide_directions: int = rng(1, 3600)
+    slide_max_angle: float = rng(0.0, PI)
+    blind_heading_error: float = rng(0.0, PI)
+    arrive_distance: float = rng(0.0, 10.0, lo_open=True)
+    arrive_heading: float = rng(0.0, PI, lo_open=True)
+    blocked_time: float = rng(0.0, 3600.0, lo_open=True)
+    blocked_progress: float = rng(0.0, 10.0)
+    target_clearance: float = rng(0.0, 10.0)
 
 
 @dataclass(frozen=True)
 class EscapeConfig:
-    approach_distance: float
-    pass_radius: float
-    corridor_margin: float
-    past_end: float
-    scan_turn: float
-    max_scans: int
-    explore_step: float
-    reject_radius: float
-    max_standstill: float
+    approach_distance: float = rng(0.0, 10.0)
+    pass_radius: float = rng(0.0, 10.0, lo_open=True)
+    corridor_margin: float = rng(0.0, 1.0)
+    past_end: float = rng(0.0, 10.0)
+    scan_turn: float = rng(0.0, 20.0, lo_open=True)
+    max_scans: int = rng(1, 1000)
+    explore_step: float = rng(0.0, 20.0, lo_open=True)
+    reject_radius: float = rng(0.0, 10.0)
+    max_standstill: float = rng(0.0, 3600.0, lo_open=True)
 
 
 @dataclass(frozen=True)
 class HospitalConfig:
-    max_fit_turns: int
-    fit_move_step: float
-    max_replans: int
-    visit_depth: float
-    pass_radius: float
-    block_reach: float
-    give_way_step: float
-    pass_clearance: float
-    pass_back_step: float
-    pass_back_steps: int
-    give_way_retreat: float
-    trail_spacing: float
-    trail_length: int
-    door_request_distance: float
-    door_request_margin: float
-    door_wait: float
-    door_request_cost: float
-    shortcut_nodes: int
-    shortcut_clearance: float
-    shortcut_every: int
-    heading_horizon: int
-    same_block_distance: float
-    visit_margin: float
-    visit_heading: float
+    max_fit_turns: int = rng(1, 1000)
+    fit_move_step: float = rng(0.0, 10.0, lo_open=True)
+    max_replans: int = rng(0, 1000)
+    visit_depth: float = rng(0.0, 1.0, lo_open=True)
+    pass_radius: float = rng(0.0, 10.0, lo_open=True)
+    block_reach: float = rng(0.0, 10.0, lo_open=True)
+    give_way_step: float = rng(0.0, 10.0, lo_open=True)
+    pass_clearance: float = rng(0.0, 10.0, lo_open=True)
+    pass_back_step: float = rng(0.0, 2.0, lo_open=True)
+    pass_back_steps: int = rng(0, 100)
+    give_way_retreat: float = rng(0.0, 100.0, lo_open=True)
+    trail_spacing: float = rng(0.0, 10.0, lo_open=True)
+    trail_length: int = rng(1, 100000)
+    door_request_distance: float = rng(0.0, 10.0, lo_open=True)
+    door_request_margin: float = rng(0.0, 1.0, lo_open=True)
+    door_wait: float = rng(0.0, 600.0, lo_open=True)
+    door_request_cost: float = rng(0.0, 1000.0, lo_open=True)
+    shortcut_nodes: int = rng(1, 1000)
+    shortcut_clearance: float = rng(0.0, 2.0, lo_open=True)
+    shortcut_every: int = rng(1, 1000)
+    heading_horizon: int = rng(1, 10000)
+    same_block_distance: float = rng(0.0, 10.0, lo_open=True)
+    visit_margin: float = rng(0.0, 1.0, lo_open=True)
+    visit_heading: float = rng(0.0, PI, lo_open=True)
 
 
 @dataclass(frozen=True)
 class VizConfig:
-    pixels_per_metre: int
-    margin_px: int
-    record_fps: float
+    pixels_per_metre: int = rng(1, 500)              # a 20 m map at 500 px/m is a 10000 px frame
+    margin_px: int = rng(0, 200)                     # replays keep frames under 1280 px with both margins
+    record_fps: float = rng(1.0, 240.0)
 
 
 @dataclass(frozen=True)
 class RoadmapConfig:
-    clearance: float
-    door_clearance: float
-    door_side_distance: float
-    spread_spacing: float
-    thin_distance: float
-    max_link_length: float
-    cabinet_node_depth: float
-    gap_min_width: float
-    gap_max_width: float
-    gap_in_line_deg: float
-    gap_merge_distance: float
-    resolution: float
+    clearance: float = rng(0.0, 2.0, lo_open=True)
+    door_clearance: float = rng(0.0, 2.0, lo_open=True)     # <= clearance
+    door_side_distance: float = rng(0.0, 5.0, lo_open=True)
+    spread_spacing: float = rng(0.05, 10.0)          # finer: a node per few cells, thousands of links
+    thin_distance: float = rng(0.0, 10.0)
+    max_link_length: float = rng(0.0, 100.0, lo_open=True)
+    cabinet_node_depth: float = rng(0.0, 1.0, lo_open=True)
+    gap_min_width: float = rng(0.0, 10.0, lo_open=True)
+    gap_max_width: float = rng(0.0, 10.0, lo_open=True)     # >= gap_min_width
+    gap_in_line_deg: float = rng(0.0, 90.0)
+    gap_merge_distance: float = rng(0.0, 10.0)
+    resolution: float = rng(0.005, 0.2)              # the raster: finer grows it past 10^7 cells
 
 
 @dataclass(frozen=True)
@@ -239,6 +288,19 @@ class Config:
     roadmap: RoadmapConfig
 
 
+# (section, key, other key of that section, relation): config.section.key must stand in
+# the relation to config.section.other; the error names `key`
+_CROSS_CHECKS: tuple[tuple[str, str, str, str], ...] = (
+    ("perceptor", "surroundings_radius", "proximity_radius", ">="),
+    ("features", "max_door_width", "min_door_width", ">="),
+    ("roadmap", "gap_max_width", "gap_min_width", ">="),
+    ("roadmap", "door_clearance", "clearance", "<="),
+    ("localize", "reject_tight", "reject_distance", "<="),
+    ("localize", "verify_jump", "max_jump", "<="),
+    ("localize", "verify_jump_angle", "max_jump_angle", "<="),
+)
+
+
 def _coerce(value: Any, kind: type, where: str) -> Any:
     if kind is bool:
         if not isinstance(value, bool):
@@ -247,30 +309,64 @@ def _coerce(value: Any, kind: type, where: str) -> Any:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{where}: expected a number, got {value!r}")
     if kind is int:
-        if not float(value).is_integer():
+        if isinstance(value, int):
+            return value
+        if not value.is_integer():
             raise ConfigError(f"{where}: expected an integer, got {value!r}")
         return int(value)
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an integer beyond any float: outside every range
+        raise ConfigError(f"{where}: must be a number below 1e308, got {value!r}") from None
+
+
+def _number(value: float) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value) if abs(value) < 10 ** 16 else f"{Decimal(value):.6g}"  # a huge integer in short
+
+
+def _key(where: str, name: str) -> str:
+    return f"{where}.{name}" if where else name
 
 
 def _build(cls: type, table: dict, where: str) -> Any:
     hints = get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)}
+    fields = dataclasses.fields(cls)
+    names = {f.name for f in fields}
     for key in table:
         if key not in names:
-            raise ConfigError(f"{where}.{key}: unknown key (known: {', '.join(sorted(names))})")
+            raise ConfigError(f"{_key(where, key)}: unknown key (known: {', '.join(sorted(names))})")
     values = {}
-    for name in names:
-        if name not in table:
-            raise ConfigError(f"{where}.{name}: missing")
-        kind = hints[name]
+    for f in fields:
+        key = _key(where, f.name)
+        if f.name not in table:
+            raise ConfigError(f"{key}: missing")
+        kind = hints[f.name]
         if dataclasses.is_dataclass(kind):
-            if not isinstance(table[name], dict):
-                raise ConfigError(f"{where}.{name}: expected a table")
-            values[name] = _build(kind, table[name], f"{where}.{name}")
-        else:
-            values[name] = _coerce(table[name], kind, f"{where}.{name}")
+            if not isinstance(table[f.name], dict):
+                raise ConfigError(f"{key}: expected a table")
+            values[f.name] = _build(kind, table[f.name], key)
+            continue
+        value = _coerce(table[f.name], kind, key)
+        if kind is not bool:
+            allowed = field_range(f)
+            if allowed is None:
+                raise TypeError(f"{cls.__name__}.{f.name}: declared without a range (use rng(lo, hi))")
+            if value not in allowed:
+                raise ConfigError(f"{key}: must be in {allowed}, got {_number(value)}")
+        values[f.name] = value
     return cls(**values)
+
+
+def _cross_check(config: Config) -> None:
+    for section, key, other, relation in _CROSS_CHECKS:
+        table = getattr(config, section)
+        value, bound = getattr(table, key), getattr(table, other)
+        ok = value >= bound if relation == ">=" else value <= bound
+        if not ok:
+            word = "below" if relation == ">=" else "above"
+            raise ConfigError(f"{section}.{key}: must not be {word} {section}.{other} ({_number(bound)}), got {_number(value)}")
 
 
 def _merge(base: dict, override: dict, where: str) -> dict:
@@ -293,6 +389,8 @@ def _read_toml(path: Path) -> dict:
             return tomllib.load(f)
     except FileNotFoundError:
         raise ConfigError(f"config file {path}: not found") from None
+    except IsADirectoryError:
+        raise ConfigError(f"config file {path}: is a folder") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {path}: not valid TOML: {exc}") from None
 
@@ -300,80 +398,24 @@ def _read_toml(path: Path) -> dict:
 def load_config(override: str | Path | None = None) -> Config:
     """The shipped defaults, with the keys of `override` (a TOML file) replacing them."""
     table = _read_toml(DEFAULT_PATH)
-    if override is not None:
-        try:
-            table = _merge(table, _read_toml(Path(override)), "")
-        except ConfigError as exc:
-            raise ConfigError(f"config file {override}: {exc}") from None
-    config = _build(Config, table, "config")
-    _check_ranges(config)
-    if config.perceptor.surroundings_radius < config.perceptor.proximity_radius:
-        raise ConfigError("perceptor.surroundings_radius: must not be below proximity_radius "
-                          f"({config.perceptor.proximity_radius:g}), got {config.perceptor.surroundings_radius:g}")
+    if override is None:
+        return _checked(table)
+    try:
+        return _checked(_merge(table, _read_toml(Path(override)), ""))
+    except ConfigError as exc:
+        message = str(exc)
+        if message.startswith("config file "):
+            raise
+        raise ConfigError(f"config file {override}: {message}") from None
+
+
+def _checked(table: dict) -> Config:
+    config = _build(Config, table, "")
+    _cross_check(config)
     return config
 
 
-def _check_ranges(config: Config) -> None:
-    positive = {
-        "loop.rate_hz": config.loop.rate_hz,
-        "robot.max_vx": config.robot.max_vx,
-        "robot.max_vy": config.robot.max_vy,
-        "robot.max_va": config.robot.max_va,
-        "perceptor.proximity_radius": config.perceptor.proximity_radius,
-        "perceptor.align_every": config.perceptor.align_every,
-        "perceptor.memory_every": config.perceptor.memory_every,
-        "perceptor.search_after": config.perceptor.search_after,
-        "perceptor.search_after_turn": config.perceptor.search_after_turn,
-        "perceptor.align_beam_stride": config.perceptor.align_beam_stride,
-        "perceptor.surroundings_radius": config.perceptor.surroundings_radius,
-        "scan.gap_distance": config.scan.gap_distance,
-        "scan.max_error": config.scan.max_error,
-        "scan.mean_error": config.scan.mean_error,
-        "scan.min_points": config.scan.min_points,
-        "merge.max_angle": config.merge.max_angle,
-        "merge.max_offset": config.merge.max_offset,
-        "merge.max_weight": config.merge.max_weight,
-        "merge.confirm_scans": config.merge.confirm_scans,
-        "merge.prune_after": config.merge.prune_after,
-        "merge.corner_radius": config.merge.corner_radius,
-        "merge.end_noise": config.merge.end_noise,
-        "viz.pixels_per_metre": config.viz.pixels_per_metre,
-        "viz.record_fps": config.viz.record_fps,
-        "perceptor.memory_max_age": config.perceptor.memory_max_age,
-        "perceptor.memory_depth_step": config.perceptor.memory_depth_step,
-        "drive.slide_directions": config.drive.slide_directions,
-        "hospital.pass_back_step": config.hospital.pass_back_step,
-        "hospital.give_way_retreat": config.hospital.give_way_retreat,
-        "hospital.trail_spacing": config.hospital.trail_spacing,
-        "hospital.trail_length": config.hospital.trail_length,
-        "hospital.door_request_distance": config.hospital.door_request_distance,
-        "hospital.door_request_margin": config.hospital.door_request_margin,
-        "hospital.door_wait": config.hospital.door_wait,
-        "hospital.door_request_cost": config.hospital.door_request_cost,
-        "hospital.shortcut_nodes": config.hospital.shortcut_nodes,
-        "hospital.shortcut_clearance": config.hospital.shortcut_clearance,
-        "hospital.shortcut_every": config.hospital.shortcut_every,
-        "hospital.heading_horizon": config.hospital.heading_horizon,
-        "hospital.same_block_distance": config.hospital.same_block_distance,
-        "hospital.visit_margin": config.hospital.visit_margin,
-        "hospital.visit_heading": config.hospital.visit_heading,
-    }
-    for key, value in positive.items():
-        if not value > 0:
-            raise ConfigError(f"{key}: must be positive, got {value}")
-    not_negative = {
-        "perceptor.memory_depth": config.perceptor.memory_depth,
-        "perceptor.memory_reach": config.perceptor.memory_reach,
-        "drive.slide_below": config.drive.slide_below,
-        "drive.slide_max_angle": config.drive.slide_max_angle,
-        "drive.blind_heading_error": config.drive.blind_heading_error,
-        "hospital.pass_back_steps": config.hospital.pass_back_steps,
-    }
-    for key, value in not_negative.items():
-        if not value >= 0:
-            raise ConfigError(f"{key}: must not be negative, got {value}")
-
-
 def replace(config: Config, section: str, **changes: Any) -> Config:
-    """A copy of `config` with some keys of one section changed (for tests and flags)."""
+    """A copy of `config` with some keys of one section changed (for tests and flags).
+    The ranges are not checked: tests may need a value no user file could give."""
     return dataclasses.replace(config, **{section: dataclasses.replace(getattr(config, section), **changes)})

@@ -24,6 +24,9 @@ CHALLENGES = ("escape", "hospital")
 MAP_KEYS = ("points", "walls", "cabinets", "doors", "start_area", "start", "nodes", "nodelinks", "scenario")
 FREE_RADIUS = 0.1        # m: the disc whose reach is the free region (half the footprint's short side)
 FREE_RESOLUTION = 0.025  # m: the raster it is flooded on (the course's heightmap pixel)
+MAX_COORDINATE = 1e4     # m: any coordinate beyond is a typo, not a building
+MAX_EXTENT = 200.0       # m across, either way: the rasters of a bigger map would not fit in memory
+                         # (the course's hospitals are 7-30 m)
 
 
 class WorldFileError(ValueError):
@@ -129,7 +132,11 @@ class Reader:
         # bool is an int in Python but never a number in a world file
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(where, f"expected a number, got {value!r}")
-        if not math.isfinite(value):
+        try:
+            finite = math.isfinite(value)
+        except OverflowError:   # an integer beyond any float
+            finite = False
+        if not finite:
             self.fail(where, f"expected a finite number, got {value!r}")
         if lo is not None and (value <= lo if lo_open else value < lo):
             self.fail(where, f"must be {'>' if lo_open else '>='} {lo:g}, got {value!r}")
@@ -172,13 +179,15 @@ class Reader:
             for c in ("x", "y"):
                 if c not in p:
                     self.fail(f"{where}[{k}]", f"missing key {c!r}")
-            out.append([self.number(p["x"], f"{where}[{k}].x"), self.number(p["y"], f"{where}[{k}].y")])
+            out.append([self.number(p[c], f"{where}[{k}].{c}", lo=-MAX_COORDINATE, hi=MAX_COORDINATE)
+                        for c in ("x", "y")])
         return np.array(out, dtype=float).reshape(-1, 2)
 
     def xy(self, value: Any, where: str) -> list[float]:
         if not isinstance(value, list) or len(value) != 2:
             self.fail(where, f"expected [x, y], got {value!r}")
-        return [self.number(value[0], f"{where}[0]"), self.number(value[1], f"{where}[1]")]
+        return [self.number(value[0], f"{where}[0]", lo=-MAX_COORDINATE, hi=MAX_COORDINATE),
+                self.number(value[1], f"{where}[1]", lo=-MAX_COORDINATE, hi=MAX_COORDINATE)]
 
     def xy_list(self, value: Any, where: str, min_len: int) -> np.ndarray:
         pts = [self.xy(p, f"{where}[{k}]") for k, p in enumerate(self.items(value, where, min_len))]
@@ -269,6 +278,9 @@ def parse_map(data: dict, source: str = "<map>", challenge: str = "hospital") ->
             r.fail(key, "required key is missing")
 
     points = r.xy_objects(data["points"], "points")
+    extent = points.max(axis=0) - points.min(axis=0)
+    if extent.max() > MAX_EXTENT:
+        r.fail("points", f"the map spans {extent[0]:g} m x {extent[1]:g} m; at most {MAX_EXTENT:g} m either way")
     walls = r.segments(data["walls"], "walls", points, min_len=1)
 
     if challenge == "hospital" and not data.get("cabinets"):

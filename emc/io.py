@@ -21,8 +21,11 @@ class LaserData:
     angle_min: float
     angle_max: float
     angle_increment: float
-    timestamp: float
+    timestamp: float    # when the first beam (at angle_min) was taken
     ranges: np.ndarray  # float32; ranges[0] is at angle_min (the robot's right side)
+    # seconds from one beam to the next (ROS LaserScan's time_increment; the course's LaserData
+    # had none): a sweeping laser takes beam k at timestamp + k * time_increment. 0: all at once
+    time_increment: float = 0.0
 
     def angles(self) -> np.ndarray:
         """The angle of every beam in the robot frame."""

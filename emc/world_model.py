@@ -78,6 +78,11 @@ class WorldModel:
     map_from_zero: Pose | None = None         # the zero frame on the global map (the fit, kept aligned)
     fit_score: float | None = None
     fit_time: float | None = None             # when the first fit on the global map succeeded
+    scan_age: float = 0.0                     # s from the last scan's moment to world.pose's (latency, dropouts)
+    tracking_lost: bool = False               # alignment failed while the robot moved on: fit again
+    relocate_area: np.ndarray | None = None   # where to fit again (map frame polygon round the last estimate)
+    relocations: int = 0                      # times tracking was lost and the robot fitted again
+    odometry_jumps: int = 0                   # odometry readings not believed (absorbed into the zero frame)
     fit_searches: int = 0                     # exhaustive pose searches run: first fits, and tracking lost
     rejected_doors: list[np.ndarray] = field(default_factory=list)  # openings found to be no door (zero frame)
 

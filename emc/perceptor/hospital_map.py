@@ -38,6 +38,8 @@ def seen_open(robot: Pose, doors: np.ndarray, scan_angles: np.ndarray, scan_rang
     """Doorways whose middle the laser looks through: the beam aimed at the doorway's
     midpoint goes on at least `depth` past it."""
     opened: set[int] = set()
+    if len(scan_angles) < 2 or not np.isfinite(scan_angles[1] - scan_angles[0]) or scan_angles[1] == scan_angles[0]:
+        return opened   # a scan of fewer than two beams, or a broken header, tells nothing about doorways
     inv = robot.inverse()
     for d, (a, b) in enumerate(doors):
         mid = inv.transform_points(((a + b) / 2.0)[None])[0]

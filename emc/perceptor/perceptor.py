@@ -12,6 +12,11 @@ Modes:
 - PC_MODE_FIT: as MODE_EXECUTE, and fit the robot on the global map from the scans
   gathered so far (the robot turns meanwhile); STATE_DONE once the fit is good and unique.
 - MODE_IDLE, MODE_DISABLE: the world model is left as it is.
+
+Time: a scan is taken at its timestamp (and each beam a time_increment after the one
+before) while the robot drives on. Its beams are put where they were seen from, by the
+recent odometry (perceptor/odometry_history.py), and on ticks without a new scan the points
+the drive steers by are carried along by the odometry; `world.scan_age` says how old they are.
 """
 from __future__ import annotations
 
@@ -24,13 +29,17 @@ from emc.geometry import Pose, wrap_angle
 from emc.perceptor import localize
 from emc.perceptor.features import identify
 from emc.perceptor.hospital_map import off_doorways, seen_open, shut_doorways
-from emc.perceptor.locate import locate, odometry_pose
+from emc.perceptor.locate import is_odometry_jump, locate, odometry_pose, rebased_zero
 from emc.perceptor.memory import Memory, recalled, remember, with_hidden_side
 from emc.perceptor.merge import is_confirmed, merge
+from emc.perceptor.odometry_history import OdometryHistory, deskewed_points
 from emc.perceptor.proximity import close_proximity, remembered_walls, scan_points
 from emc.perceptor.scan import fit_walls
+from emc.io import OdometryData
 from emc.perceptor.types import LocalMap
 from emc.world_model import Mode, Status, WorldModel
+
+TIME_EPS = 1e-6  # s: stamps this close are one moment (both are sums of float sub-steps)
 
 
 def _moved_beyond(pose: Pose, since: Pose, distance: float, turn: float) -> bool:
@@ -49,6 +58,11 @@ class Perceptor:
         self._memory = Memory()                  # clutter seen and now behind the robot (zero frame)
         self._map_walls: np.ndarray | None = None  # the global map's walls and cabinets (S, 2, 2)
         self._aligned_at: Pose | None = None     # the odometry pose (zero frame) of the last accepted alignment
+        self._odometry: OdometryData | None = None  # the last reading, to tell a jump from a motion
+        p = config.perceptor
+        self._history = OdometryHistory(p.history_span, p.history_extrapolate)  # zero-frame poses a moment back
+        self._pose_time: float | None = None     # the time of world.pose (its odometry reading's stamp)
+        self._scan_pose: Pose | None = None      # zero-frame pose at which this scan was taken
 
     def step(self, world: WorldModel) -> None:
         mode = world.perceptor_mode
@@ -60,12 +74,20 @@ class Perceptor:
                 return
             world.zero_pose = odometry_pose(world.odometry)
         if world.odometry_is_new:
+            self._gate_odometry(world)
+            moved_from = world.pose
             world.pose = locate(world.odometry, world.zero_pose)
+            self._pose_time = world.odometry.timestamp
+            self._history.add(self._pose_time, world.pose)
             if world.map_from_zero is not None:
                 world.map_pose = world.map_from_zero.compose(world.pose)
+            if not world.laser_is_new and moved_from is not None:
+                self._carry_points(world, moved_from)
+        if mode == Mode.PC_MODE_FIT and world.tracking_lost and world.map_from_zero is not None:
+            self._start_relocation(world)
         status = Status.STATE_DONE if mode == Mode.MODE_INIT else Status.STATE_BUSY
         if world.laser_is_new:
-            self._points = scan_points(world.laser)  # once per scan: every step below uses them
+            self._points = self._scan_points(world)  # once per scan: every step below uses them
             if mode in (Mode.MODE_EXECUTE, Mode.PC_MODE_FIT):
                 self._scans += 1
                 # on the global map the local map only shows what the robot sees: every few scans do
@@ -85,16 +107,63 @@ class Perceptor:
                 world.proximity = close_proximity(self._points, self.config.perceptor.proximity_radius)
         if mode == Mode.PC_MODE_FIT:
             status = Status.STATE_DONE if world.map_from_zero is not None else Status.STATE_BUSY
+        if world.laser is not None and self._pose_time is not None:
+            world.scan_age = max(self._pose_time - world.laser.timestamp, 0.0)
         world.perceptor_status = status
+
+    # ------------------------------------------------------------------ time
+    def _scan_points(self, world: WorldModel) -> np.ndarray:
+        """This scan's valid beams in the robot frame of world.pose. A scan taken when the
+        pose was (no latency, no sweep: the 2019 simulator) is used as it is; otherwise each
+        beam is put where it was seen from, by the odometry history."""
+        scan = world.laser
+        self._scan_pose = world.pose
+        if self._pose_time is None or world.pose is None:
+            return scan_points(scan)
+        late = abs(self._pose_time - scan.timestamp) > TIME_EPS
+        if not late and scan.time_increment <= 0.0:
+            return scan_points(scan)
+        self._scan_pose = self._history.pose_at(scan.timestamp)
+        ranges = np.asarray(scan.ranges, dtype=float)
+        valid = np.isfinite(ranges) & (ranges >= scan.range_min) & (ranges <= scan.range_max)
+        beams = np.flatnonzero(valid)
+        times = scan.timestamp + scan.time_increment * beams
+        return deskewed_points(ranges[valid], scan.angles()[valid], times, self._history, self._pose_time)
+
+    def _carry_points(self, world: WorldModel, moved_from: Pose) -> None:
+        """No new scan this tick: what the drive steers by is carried into the new robot frame
+        by the odometry (it was left in the old one), until the scan is too old to trust."""
+        motion = world.pose.relative_to(moved_from).inverse()
+        for name in ("proximity", "surroundings"):
+            points = getattr(world, name)
+            if points is not None and len(points):
+                setattr(world, name, motion.transform_points(points))
+        self._points = motion.transform_points(self._points) if len(self._points) else self._points
+
+    def _gate_odometry(self, world: WorldModel) -> None:
+        """A reading further from the last one than the base can move in between is a jump of
+        the odometry, not of the robot: the zero frame absorbs it, and the robot is taken to
+        have gone on at its last command."""
+        previous, self._odometry = self._odometry, world.odometry
+        if previous is None:
+            return
+        p, r = self.config.perceptor, self.config.robot
+        if is_odometry_jump(previous, world.odometry, math.hypot(r.max_vx, r.max_vy), r.max_va,
+                            p.odometry_jump_distance, p.odometry_jump_turn):
+            dt = max(world.odometry.timestamp - previous.timestamp, 0.0)
+            c = world.command
+            world.zero_pose = rebased_zero(world.zero_pose, previous, world.odometry,
+                                           Pose(c.vx * dt, c.vy * dt, c.va * dt))
+            world.odometry_jumps += 1
 
     # ------------------------------------------------------------------ local map
     def _map(self, world: WorldModel) -> None:
         scan = world.laser
         world.current_scan = fit_walls(scan, self.config.scan)
         local = world.local_map if world.local_map is not None else LocalMap()
-        local = merge(local, world.current_scan, world.pose, world.time, self.config.merge)
+        local = merge(local, world.current_scan, self._scan_pose, world.time, self.config.merge)
         if world.global_map is None:
-            local = identify(local, world.pose, scan.angles(), scan.ranges.astype(float), world.time,
+            local = identify(local, self._scan_pose, scan.angles(), scan.ranges.astype(float), world.time,
                              self.config.features, world.rejected_doors)
         world.local_map = local
 
@@ -168,14 +237,24 @@ class Perceptor:
             return
         self._fit_heading = world.pose.a
         cloud = self._fit_origin.inverse().transform_points(np.concatenate(self._fit_clouds))
-        result = localize.global_fit(cloud, self._distance_field(world), world.global_map.start_area, c)
+        area = world.relocate_area if world.relocate_area is not None else world.global_map.start_area
+        result = localize.global_fit(cloud, self._distance_field(world), area, c)
         world.fit_searches += 1
         world.fit_score = result.score
         if result.unique and result.inliers >= p.min_fit_inliers:
             world.map_from_zero = result.pose.compose(self._fit_origin.inverse())
             world.map_pose = world.map_from_zero.compose(world.pose)
-            world.fit_time = world.time
+            self._aligned_at = world.pose
+            if world.tracking_lost:
+                world.tracking_lost, world.relocate_area = False, None
+                world.relocations += 1
+            else:
+                world.fit_time = world.time
             self._fit_clouds.clear()
+            self._fit_origin = self._fit_heading = None
+        elif world.tracking_lost:   # not round the last estimate: look farther, each try twice as far
+            centre = world.relocate_area.mean(axis=0)
+            world.relocate_area = centre + p.relocate_growth * (world.relocate_area - centre)
 
     def _align(self, world: WorldModel) -> None:
         c, p = self.config.localize, self.config.perceptor
@@ -205,6 +284,24 @@ class Perceptor:
             world.map_pose = pose
         else:
             world.map_pose = predicted
+            if self._aligned_at is not None and _moved_beyond(world.pose, self._aligned_at, p.lost_distance,
+                                                              p.lost_turn):
+                self._lose_track(world)
+
+    def _lose_track(self, world: WorldModel) -> None:
+        """The robot moved on this far and no scan fitted the map: the odometry alone is not
+        to be driven by. Say so; the task manager stops the robot and has it fitted again
+        around the last estimate."""
+        if not world.tracking_lost:
+            r = self.config.perceptor.relocate_radius
+            x, y = world.map_pose.x, world.map_pose.y
+            world.relocate_area = np.array([[x - r, y - r], [x + r, y - r], [x + r, y + r], [x - r, y + r]])
+            world.tracking_lost = True
+
+    def _start_relocation(self, world: WorldModel) -> None:
+        world.map_from_zero = world.map_pose = None
+        self._fit_clouds.clear()
+        self._fit_origin = self._fit_heading = None
 
     def _check_doors(self, world: WorldModel) -> None:
         """Which of the map's doorways the laser sees shut, and which open (every door_every scans:
@@ -214,7 +311,7 @@ class Perceptor:
         if len(doors) and self._scans % p.door_every == 0:
             all_points = world.map_pose.transform_points(self._points)
             shut = shut_doorways(all_points, doors, p.door_tolerance, p.door_min_share, p.door_bin)
-            opened = seen_open(world.map_pose, doors, world.laser.angles(), world.laser.ranges.astype(float),
+            opened = seen_open(world.map_from_zero.compose(self._scan_pose), doors, world.laser.angles(), world.laser.ranges.astype(float),
                                p.door_open_depth)
             world.shut_doors = (world.shut_doors | shut) - (opened - shut)
             world.doors_seen_shut |= shut

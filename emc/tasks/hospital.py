@@ -20,6 +20,10 @@
     GIVE_WAY    execute       PP_MODE_EXPLORE      passed, gone back, or stepped aside   → PLAN
     RESET       execute       PP_MODE_RESETLINKS   every link open again                 → PLAN
     CABINET     execute       idle                 spoken, snapshot taken                → PLAN, or DONE
+    RELOCATE    fit           PP_MODE_ROTATE       (from any phase above once the perceptor says
+                                                   tracking is lost) fitted again round the
+                                                   last estimate                         → PLAN
+                                                   a full turn without a fit             → ERROR
     ERROR       idle          idle                 the last resort: stop, tell the operator
 
 The Relocate phase of the seed is PLAN, FOLLOW, BREAK and RESET together.
@@ -53,13 +57,19 @@ class HospitalTaskManager(TableTaskManager):
             Phase("GIVE_WAY", E, Mode.PP_MODE_EXPLORE, E),
             Phase("REQUEST_DOOR", E, I, I),
             Phase("CABINET", E, I, I),
+            Phase("RELOCATE", Mode.PC_MODE_FIT, Mode.PP_MODE_ROTATE, E),
             Phase("DONE", I, I, I, final="finished"),
             Phase("ERROR", I, I, I, final="gave_up"),
         ]
         perceptor_done = lambda w: w.perceptor_status == Status.STATE_DONE  # noqa: E731
         planner_done = lambda w: w.planner_status == Status.STATE_DONE  # noqa: E731
         planner_error = lambda w: w.planner_status == Status.STATE_ERROR  # noqa: E731
+        lost = lambda w: w.tracking_lost  # noqa: E731
         transitions = [
+            *(Transition(phase, lost, "RELOCATE", "tracking lost: stop and fit again")
+              for phase in ("PLAN", "FOLLOW", "REQUEST_DOOR", "BREAK", "GIVE_WAY", "RESET")),
+            Transition("RELOCATE", perceptor_done, "PLAN", "fitted on the map again"),
+            Transition("RELOCATE", planner_done, "ERROR", "tracking lost, and no unique fit round the last estimate"),
             Transition("INIT", perceptor_done, "FIT", "zero pose set", self.first_cabinet),
             Transition("FIT", perceptor_done, "PLAN", "fitted on the map"),
             Transition("FIT", lambda w: planner_done(w) and self.fit_turns + 1 >= config.max_fit_turns, "ERROR",

@@ -49,6 +49,9 @@ def build_parser(challenge: str, description: str) -> argparse.ArgumentParser:
     parser.add_argument("--record", help="write a video of the run (MP4) here")
     parser.add_argument("--out", default="out", help="output folder for the end-state PNG, snapshots and report (default: out)")
     parser.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
+    parser.add_argument("--profile", choices=("ideal", "pico"), default=None,
+                        help="realism: ideal (the 2019 simulator) or pico (the real PICO's laser and odometry, "
+                             "docs/world-format.md); overrides the world's scenario.profile")
     parser.add_argument("--quiet", action="store_true", help="no progress line and no summary")
     return parser
 
@@ -190,7 +193,7 @@ def run(challenge: str, args: argparse.Namespace) -> int:
     """Check every input, then run one simulated trial. Returns the exit status."""
     try:
         config = load_config(args.config)
-        world = load_any_world(args.world, challenge)
+        world = load_any_world(args.world, challenge, profile=args.profile)
         requested = parse_cabinets(args.cabinets, world) if challenge == "hospital" else []
         out_dir = Path(args.out)
         out_dir.mkdir(parents=True, exist_ok=True)

@@ -81,3 +81,77 @@ def cast(origin: tuple[float, float], heading: float, angle_min: float, incremen
                 t = along - np.sqrt(np.maximum(radius[idx] ** 2 - perp2, 0.0))
                 np.minimum.at(ranges, beam, t)
     return ranges
+
+
+def cast_swept(origins: np.ndarray, headings: np.ndarray, angle_min: float, increment: float,
+               segments: np.ndarray, circles: np.ndarray | None = None) -> np.ndarray:
+    """`cast` for a laser that moves during its sweep: beam k starts at origins[k] (B, 2) and
+    points at headings[k] + angle_min + k * increment (headings unwrapped, B of them).
+
+    The candidate (beam, segment) pairs come from the arcs the segments subtend seen from the
+    beams' mean origin and heading, each widened by the most the sweep can shift it (the turn,
+    plus asin(reach / distance) for the origin's move): a superset of the true hits. Each pair
+    is then intersected exactly from its own beam's origin, so only the pairs stay vectorised.
+    """
+    beams = len(headings)
+    ranges = np.full(beams, np.inf)
+    centre = origins.mean(axis=0)
+    heading = float(headings.mean())
+    reach = float(np.hypot(*(origins - centre).T).max())
+    turn = float(np.abs(headings - heading).max())
+    if len(segments):
+        rel = segments - centre
+        ang = (np.arctan2(rel[:, :, 1], rel[:, :, 0]) - heading + math.pi) % TWO_PI - math.pi
+        sweep = (ang[:, 1] - ang[:, 0] + math.pi) % TWO_PI - math.pi
+        lo = np.where(sweep >= 0, ang[:, 0], ang[:, 1])
+        near = _point_segment_distance(rel[:, 0], rel[:, 1])
+        margin = turn + _shift(reach, near)
+        first, count, source = _beam_spans(lo - margin, np.minimum(np.abs(sweep) + 2 * margin, TWO_PI),
+                                           angle_min, increment, beams)
+        if len(first):
+            beam, seg = _pairs(first, count, source)
+            theta = headings[beam] + angle_min + increment * beam
+            dx, dy = np.cos(theta), np.sin(theta)
+            w = segments[seg, 0] - origins[beam]
+            e = segments[seg, 1] - segments[seg, 0]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                denom = dx * e[:, 1] - dy * e[:, 0]
+                t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / denom
+                u = (w[:, 0] * dy - w[:, 1] * dx) / denom
+            hit = (t > 0) & (u >= 0.0) & (u <= 1.0)
+            np.minimum.at(ranges, beam[hit], t[hit])
+    if circles is not None and len(circles):
+        rel = circles[:, :2] - centre
+        dist = np.hypot(rel[:, 0], rel[:, 1])
+        radius = circles[:, 2]
+        half = np.arcsin(np.minimum(radius / np.maximum(dist, 1e-12), 1.0))
+        margin = turn + _shift(reach, dist - radius)
+        centre_angle = (np.arctan2(rel[:, 1], rel[:, 0]) - heading + math.pi) % TWO_PI - math.pi
+        first, count, source = _beam_spans(centre_angle - half - margin, np.minimum(2 * (half + margin), TWO_PI),
+                                           angle_min, increment, beams)
+        if len(first):
+            beam, idx = _pairs(first, count, source)
+            theta = headings[beam] + angle_min + increment * beam
+            c = circles[idx, :2] - origins[beam]
+            along = np.cos(theta) * c[:, 0] + np.sin(theta) * c[:, 1]
+            d2 = (c * c).sum(axis=1)
+            gap = radius[idx] ** 2 - (d2 - along ** 2)
+            hit = (gap >= 0) & (along > 0) & (d2 > radius[idx] ** 2)   # from outside, in front
+            np.minimum.at(ranges, beam[hit], along[hit] - np.sqrt(gap[hit]))
+    return ranges
+
+
+def _shift(reach: float, distance: np.ndarray) -> np.ndarray:
+    """The most a bearing to a point at least `distance` away can change when the origin
+    moves by up to `reach`: asin(reach / distance), or a half turn when it may come that close."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(distance > reach, reach / np.maximum(distance, 1e-300), 1.0)
+    return np.where(ratio < 1.0, np.arcsin(np.minimum(ratio, 1.0)) + 1e-9, math.pi)
+
+
+def _point_segment_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from the origin to each segment a-b ((S, 2) each)."""
+    ab = b - a
+    t = np.clip(-(a * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0.0, 1.0)
+    p = a + t[:, None] * ab
+    return np.hypot(p[:, 0], p[:, 1])

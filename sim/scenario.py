@@ -14,13 +14,20 @@ import numpy as np
 from emc.geometry import Pose
 from emc.global_map import (GlobalMap, Reader, convex_contains, frozen, map_free_region, polygon_centroid)
 from emc.segments import segment_distance
+from sim import realism
 
 SCENARIO_KEYS = ("start", "closed_doors", "request_doors", "objects", "people", "finish_line", "laser", "odometry",
-                 "time_limit", "faults", "footprint")
+                 "time_limit", "faults", "footprint", "profile", "compute")
 FAULT_KEYS = ("laser_dropout", "laser_invalid", "odometry_jump", "close_door", "block")
 DEFAULT_TIME_LIMIT = {"escape": 300.0, "hospital": 600.0}
 # The PICO outline as the 2019 simulator drew it (robot frame, x forward).
 DEFAULT_FOOTPRINT = np.array([[-0.1, -0.2], [0.1, -0.2], [0.1, 0.2], [-0.1, 0.2]])
+# Upper bounds of the realism keys: beyond these a value is a typo, not a sensor.
+MAX_RATE_HZ = 1000.0      # scans per second (sim.laser_rate_hz's own upper bound)
+MAX_LATENCY = 1.0         # s
+MAX_SWEEP_TIME = 1.0      # s
+MAX_ODOMETRY_NOISE = 1.0  # std of a wheel's speed error as a fraction of its speed
+MAX_REDRAW_S = 1e6        # s
 
 @dataclass(frozen=True)
 class LaserSpec:
@@ -30,12 +37,21 @@ class LaserSpec:
     range_min: float = 0.01
     range_max: float = 10.0
     noise: float = 0.01
+    # realism keys (docs/world-format.md): 0 / "uniform" is the ideal laser
+    rate_hz: float = 0.0                # 0: the simulator's sim.laser_rate_hz
+    latency: float = 0.0                # s from a scan's first beam to its first read
+    sweep_time: float = 0.0             # s from the first beam to the last
+    noise_model: str = "uniform"        # "uniform": U(-noise, noise); "gaussian": N(0, noise)
+    mixed_pixels: float = 0.0           # share of edge beams that read between the two surfaces
 
 
 @dataclass(frozen=True)
 class OdometrySpec:
     drift: float = 0.002
     offset: Pose | None = None          # None: drawn from the seed
+    noise: float = 0.0                  # std of each wheel's speed error per physics step, x |speed|
+    redraw_s: float = 0.0               # s between fresh draws of the wheel mismatch (0: never)
+    latency: float = 0.0                # s from a reading's pose to its first read
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,10 +104,14 @@ class Scenario:
     time_limit: float
     faults: Faults
     footprint: np.ndarray               # (k, 2) convex polygon in the robot frame
+    profile: str = "ideal"              # what absent realism keys mean: "ideal" (off) or "pico"
+    compute: str = "free"               # "charged": the stack's wall-clock compute time passes in the world
 
 
 def parse_scenario(r: Reader, raw: Any, gmap: GlobalMap, challenge: str) -> Scenario:
     s = r.object(raw if raw is not None else {}, "scenario", SCENARIO_KEYS)
+    profile = _choice(r, s.get("profile", "ideal"), "scenario.profile", realism.PROFILES)
+    compute = _choice(r, s.get("compute", "free"), "scenario.compute", realism.COMPUTE_MODES)
 
     if "start" in s:
         start = r.pose(s["start"], "scenario.start")
@@ -144,9 +164,16 @@ def parse_scenario(r: Reader, raw: Any, gmap: GlobalMap, challenge: str) -> Scen
                  "start" in s and challenge == "hospital")
 
     return Scenario(start=start, closed_doors=closed, request_doors=requested, objects=tuple(objects), people=tuple(people),
-                    finish_line=finish_line, laser=_parse_laser(r, s.get("laser", {})),
-                    odometry=_parse_odometry(r, s.get("odometry", {})), time_limit=time_limit,
-                    faults=_parse_faults(r, s.get("faults", {}), n_doors), footprint=frozen(footprint))
+                    finish_line=finish_line, laser=_parse_laser(r, s.get("laser", {}), profile),
+                    odometry=_parse_odometry(r, s.get("odometry", {}), profile), time_limit=time_limit,
+                    faults=_parse_faults(r, s.get("faults", {}), n_doors), footprint=frozen(footprint),
+                    profile=profile, compute=compute)
+
+
+def _choice(r: Reader, value: Any, where: str, allowed: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in allowed:
+        r.fail(where, f"expected one of {', '.join(repr(a) for a in allowed)}, got {value!r}")
+    return value
 
 
 def _check_start(r: Reader, start: Pose, footprint: np.ndarray, gmap: GlobalMap, shut: tuple[int, ...],
@@ -180,30 +207,52 @@ def _check_start(r: Reader, start: Pose, footprint: np.ndarray, gmap: GlobalMap,
             r.fail(where, f"({start.x:g}, {start.y:g}) lies outside the start area's free region")
 
 
-def _parse_laser(r: Reader, raw: Any) -> LaserSpec:
+def _parse_laser(r: Reader, raw: Any, profile: str = "ideal") -> LaserSpec:
+    """The laser; every key the file leaves out takes the profile's value: LaserSpec's defaults
+    under "ideal", `sim.realism.PICO_LASER` under "pico"."""
     w = "scenario.laser"
     d = r.object(raw, w, tuple(LaserSpec.__dataclass_fields__))
-    base = LaserSpec()
-    beams = d.get("beams", base.beams)
+    base = dict(LaserSpec().__dict__)
+    if profile == "pico":
+        base.update(realism.PICO_LASER)
+    d = {**base, **d}
+    beams = d["beams"]
     if isinstance(beams, bool) or not isinstance(beams, int) or beams < 2:
         r.fail(f"{w}.beams", f"expected an integer >= 2, got {beams!r}")
-    amin = r.number(d.get("angle_min", base.angle_min), f"{w}.angle_min")
-    amax = r.number(d.get("angle_max", base.angle_max), f"{w}.angle_max")
+    amin = r.number(d["angle_min"], f"{w}.angle_min")
+    amax = r.number(d["angle_max"], f"{w}.angle_max")
     if not amin < amax:
         r.fail(f"{w}.angle_max", f"must be greater than angle_min ({amin:g}), got {amax:g}")
-    rmin = r.number(d.get("range_min", base.range_min), f"{w}.range_min", lo=0.0)
-    rmax = r.number(d.get("range_max", base.range_max), f"{w}.range_max")
+    rmin = r.number(d["range_min"], f"{w}.range_min", lo=0.0)
+    rmax = r.number(d["range_max"], f"{w}.range_max")
     if not rmin < rmax:
         r.fail(f"{w}.range_max", f"must be greater than range_min ({rmin:g}), got {rmax:g}")
-    noise = r.number(d.get("noise", base.noise), f"{w}.noise", lo=0.0)
-    return LaserSpec(beams, amin, amax, rmin, rmax, noise)
+    noise = r.number(d["noise"], f"{w}.noise", lo=0.0)
+    rate = r.number(d["rate_hz"], f"{w}.rate_hz", lo=0.0, hi=MAX_RATE_HZ)
+    latency = r.number(d["latency"], f"{w}.latency", lo=0.0, hi=MAX_LATENCY)
+    sweep = r.number(d["sweep_time"], f"{w}.sweep_time", lo=0.0, hi=MAX_SWEEP_TIME)
+    if rate > 0 and sweep > 1.0 / rate:
+        r.fail(f"{w}.sweep_time", f"a sweep of {sweep:g} s is longer than the scan period at rate_hz {rate:g}")
+    model = _choice(r, d["noise_model"], f"{w}.noise_model", realism.NOISE_MODELS)
+    mixed = r.number(d["mixed_pixels"], f"{w}.mixed_pixels", lo=0.0, hi=1.0)
+    return LaserSpec(beams, amin, amax, rmin, rmax, noise, rate, latency, sweep, model, mixed)
 
 
-def _parse_odometry(r: Reader, raw: Any) -> OdometrySpec:
-    d = r.object(raw, "scenario.odometry", ("drift", "offset"))
-    drift = r.number(d.get("drift", OdometrySpec.drift), "scenario.odometry.drift", lo=0.0)
-    offset = d.get("offset")
-    return OdometrySpec(drift, None if offset is None else r.pose(offset, "scenario.odometry.offset"))
+def _parse_odometry(r: Reader, raw: Any, profile: str = "ideal") -> OdometrySpec:
+    """The odometry; absent realism keys are 0 under "ideal", `sim.realism.PICO_ODOMETRY` under
+    "pico" (drift and offset are not realism keys: the same defaults under both)."""
+    w = "scenario.odometry"
+    d = r.object(raw, w, tuple(OdometrySpec.__dataclass_fields__))
+    base = dict(OdometrySpec().__dict__)
+    if profile == "pico":
+        base.update(realism.PICO_ODOMETRY)
+    d = {**base, **d}
+    drift = r.number(d["drift"], f"{w}.drift", lo=0.0)
+    offset = d["offset"]
+    return OdometrySpec(drift, None if offset is None else r.pose(offset, f"{w}.offset"),
+                        noise=r.number(d["noise"], f"{w}.noise", lo=0.0, hi=MAX_ODOMETRY_NOISE),
+                        redraw_s=r.number(d["redraw_s"], f"{w}.redraw_s", lo=0.0, hi=MAX_REDRAW_S),
+                        latency=r.number(d["latency"], f"{w}.latency", lo=0.0, hi=MAX_LATENCY))
 
 
 def _parse_faults(r: Reader, raw: Any, n_doors: int) -> Faults:

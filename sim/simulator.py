@@ -8,6 +8,12 @@ shut, opening on request and shutting during the run, are `sim.doors`. Every
 sub-step, pymunk's shape query tells whether the footprint touches anything: the first
 contact ends the run, as a bump ended a trial in the course. The laser is cast against
 the same geometry by `sim.laser`; odometry integrates the twist as the wheels report it.
+When readings are taken and first readable (rates, sweep, latency) is `sim.sensors`.
+
+With `scenario.compute` "charged", the stack's computing takes simulated time too: from a
+tick's first `read_laser_data` to its `send_base_reference`, the wall time it took passes in
+the world at the previous command before the new one takes effect (so the loop needs no
+change; a tick that overruns its period makes `emc.io.Rate` skip to its next slot).
 """
 from __future__ import annotations
 
@@ -24,12 +30,14 @@ from emc.io import LaserData, OdometryData
 from sim.world import World
 from sim import judge
 from sim.doors import Doors
-from sim.laser import cast
 from sim.odometry import Odometry
 from sim.people import Walker
+from sim.sensors import EPS_T, Laser, OdometrySensor
 from sim.settings import SimSettings
 
-EPS_T = 1e-9  # s: time comparisons on sums of float sub-steps
+# Random streams, one per purpose: the first four are the ideal simulator's own (their draws
+# never change), the realism keys each draw from a stream of their own.
+STREAMS = ("drift", "offset", "noise", "fault", "mixed", "wheel_noise", "redraw")
 
 
 @dataclass(frozen=True)
@@ -79,8 +87,7 @@ class Simulator:
         self.settings = settings = SimSettings() if settings is None else settings
         self.requested = tuple(requested)
         self.verbose = verbose
-        drift_rng, offset_rng, self.noise_rng, self.fault_rng = (
-            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4))
+        rng = dict(zip(STREAMS, (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(len(STREAMS)))))
 
         self.space = pymunk.Space()
         gmap = world.map
@@ -120,17 +127,22 @@ class Simulator:
 
         # odometry: per-wheel radius factors and the power-on offset, both from the seed
         drift = sc.odometry.drift
-        scale = 1.0 + drift_rng.uniform(-drift, drift, 3) if drift > 0 else np.ones(3)
+        scale = 1.0 + rng["drift"].uniform(-drift, drift, 3) if drift > 0 else np.ones(3)
         if sc.odometry.offset is not None:
             offset = sc.odometry.offset.as_tuple()
         else:
             span = settings.odometry_offset_range
-            offset = (float(offset_rng.uniform(-span, span)), float(offset_rng.uniform(-span, span)),
-                      float(offset_rng.uniform(-math.pi, math.pi)))
-        self.odometry = Odometry(scale, offset)
-
-        laser = sc.laser
-        self.laser_increment = (laser.angle_max - laser.angle_min) / (laser.beams - 1)
+            offset = (float(rng["offset"].uniform(-span, span)), float(rng["offset"].uniform(-span, span)),
+                      float(rng["offset"].uniform(-math.pi, math.pi)))
+        odo = sc.odometry
+        self.odometry = Odometry(scale, offset, odo.noise, rng["wheel_noise"], drift, odo.redraw_s, rng["redraw"])
+        self._odometry_sensor = OdometrySensor(self.odometry, settings.odometry_rate_hz, odo.latency)
+        self.laser = Laser(sc.laser, sc.laser.rate_hz or settings.laser_rate_hz, sc.faults, settings.physics_dt,
+                           rng["noise"], rng["fault"], rng["mixed"])
+        self.laser_increment = self.laser.increment
+        self.laser.record_pose(0.0, sc.start.x, sc.start.y, sc.start.a)
+        self.charged = sc.compute == "charged"
+        self._tick_started: float | None = None  # wall clock at this tick's first read (charged compute)
 
         # state
         self.time = 0.0
@@ -152,13 +164,13 @@ class Simulator:
         self._laser: LaserData | None = None
         self._odom: OdometryData | None = None
         self._last_scan_world = np.zeros((0, 2))
-        self._next_laser = 0.0
-        self._next_odom = 0.0
         self._publish_sensors()
         self.clock = SimClock(self, realtime)
 
     # ----------------------------------------------------------------- IO protocol
     def read_laser_data(self) -> LaserData | None:
+        if self.charged and self._tick_started is None:
+            self._tick_started = walltime.perf_counter()
         scan, self._laser = self._laser, None
         return scan
 
@@ -169,7 +181,16 @@ class Simulator:
     def send_base_reference(self, vx: float, vy: float, va: float) -> None:
         values = [float(v) if math.isfinite(v) else 0.0 for v in (vx, vy, va)]  # a NaN command is no command
         caps = (self.settings.max_vx, self.settings.max_vy, self.settings.max_va)
+        self._charge_compute()
         self.command = tuple(max(-c, min(c, v)) for v, c in zip(values, caps))
+
+    def _charge_compute(self) -> None:
+        """Charged compute: the wall time since this tick's first read passes in the world,
+        at the command still in force."""
+        if self._tick_started is not None:
+            elapsed = walltime.perf_counter() - self._tick_started
+            self._tick_started = None
+            self.run_until(self.time + elapsed)
 
     def speak(self, text: str) -> None:
         self.spoken.append({"t": round(self.time, 3), "text": text})
@@ -214,9 +235,8 @@ class Simulator:
         return self.true_pose().transform_points(self.footprint)
 
     def truth(self) -> GroundTruth:
-        people = np.array([(b.position.x, b.position.y, p.radius) for b, p in zip(self.people_bodies, self.scenario.people)]).reshape(-1, 3)
         return GroundTruth(self.time, self.true_pose(), self.footprint_world(), self._laser_segments().copy(),
-                           people, self._last_scan_world, self.scenario.finish_line)
+                           self._people(), self._last_scan_world, self.scenario.finish_line)
 
     def result(self) -> dict:
         """The judged part of the run report."""
@@ -245,6 +265,7 @@ class Simulator:
         self.time += dt
         self.doors.update(self.time)
         self.odometry.integrate(*self.velocity, dt)
+        self.laser.record_pose(self.time, *self.robot_body.position, self.robot_body.angle)
         moved = (self.robot_body.position - before).length
         self.distance += moved
         self.standstill.update(moved / dt, self.velocity[2], dt)
@@ -335,32 +356,14 @@ class Simulator:
             self._doors_version = self.doors.version
         return self._segments
 
-    def _publish_sensors(self) -> None:
-        if self.time >= self._next_odom - EPS_T:
-            self._odom = OdometryData(*self.odometry.reading(), timestamp=self.time)
-            self._next_odom += 1.0 / self.settings.odometry_rate_hz
-        if self.time >= self._next_laser - EPS_T:
-            self._next_laser += 1.0 / self.settings.laser_rate_hz
-            if not any(t0 <= self.time < t1 for t0, t1 in self.scenario.faults.laser_dropout):
-                self._laser = self._scan()
+    def _people(self) -> np.ndarray:
+        return np.array([(b.position.x, b.position.y, p.radius)
+                         for b, p in zip(self.people_bodies, self.scenario.people)]).reshape(-1, 3)
 
-    def _scan(self) -> LaserData:
-        spec = self.scenario.laser
-        pose = self.true_pose()
-        people = np.array([(b.position.x, b.position.y, p.radius) for b, p in zip(self.people_bodies, self.scenario.people)]).reshape(-1, 3)
-        true = cast((pose.x, pose.y), pose.a, spec.angle_min, self.laser_increment, spec.beams,
-                    self._laser_segments(), people)
-        ranges = true + self.noise_rng.uniform(-spec.noise, spec.noise, spec.beams)
-        ranges[true > spec.range_max] = np.inf          # REP-117: no return
-        ranges[ranges < spec.range_min] = -np.inf        # REP-117: closer than the laser can see
-        valid = np.isfinite(ranges)
-        angles = pose.a + spec.angle_min + self.laser_increment * np.arange(spec.beams)
-        self._last_scan_world = np.column_stack((pose.x + ranges[valid] * np.cos(angles[valid]),
-                                                 pose.y + ranges[valid] * np.sin(angles[valid])))
-        fraction = self.scenario.faults.laser_invalid
-        if fraction > 0:
-            count = int(round(fraction * spec.beams))
-            broken = self.fault_rng.choice(spec.beams, size=count, replace=False)
-            ranges[broken] = self.fault_rng.choice(np.array([np.nan, np.inf, -np.inf, 0.0]), size=count)
-        return LaserData(spec.range_min, spec.range_max, spec.angle_min, spec.angle_max,
-                         self.laser_increment, self.time, ranges.astype(np.float32))
+    def _publish_sensors(self) -> None:
+        odom = self._odometry_sensor.update(self.time)
+        if odom is not None:
+            self._odom = odom
+        scan = self.laser.update(self.time, self.true_pose, self._laser_segments, self._people)
+        if scan is not None:
+            self._laser, self._last_scan_world = scan

@@ -12,6 +12,7 @@ from typing import Any
 
 from emc.global_map import GlobalMap, Reader, WorldFileError, parse_map
 from emc.map.world import heightmap_world_dict
+from sim.realism import PROFILES
 from sim.scenario import Scenario, parse_scenario
 
 
@@ -24,7 +25,22 @@ class World:
     robot_view: dict                    # the raw JSON without "scenario": all the robot is handed
 
 
-def parse_world(data: dict, source: str, challenge: str) -> World:
+def with_profile(data: dict, profile: str | None) -> dict:
+    """A copy of the world dict whose `scenario.profile` is `profile` (the file's own, or
+    none, overridden), for `--profile`; None: the dict itself, unchanged."""
+    if profile is None:
+        return data
+    if profile not in PROFILES:
+        raise WorldFileError(f"--profile: expected one of {', '.join(PROFILES)}, got {profile!r}")
+    scenario = data.get("scenario")
+    if scenario is not None and not isinstance(scenario, dict):
+        return data  # not a scenario at all: parse_scenario says so
+    return {**data, "scenario": {**(scenario or {}), "profile": profile}}
+
+
+def parse_world(data: dict, source: str, challenge: str, profile: str | None = None) -> World:
+    """Check a world dict. `profile` ("ideal" or "pico"), when given, replaces scenario.profile."""
+    data = with_profile(data, profile)
     gmap = parse_map(data, source, challenge)
     scenario = parse_scenario(Reader(source), data.get("scenario"), gmap, challenge)
     robot_view = copy.deepcopy({k: v for k, v in data.items() if k != "scenario"})
@@ -41,7 +57,7 @@ def _no_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict:
     return seen
 
 
-def load_world(path: str | Path, challenge: str) -> World:
+def load_world(path: str | Path, challenge: str, profile: str | None = None) -> World:
     """Read and check a world file; any problem (also a missing file or bad JSON) is a WorldFileError.
     (A course heightmap with its sidecar: `emc.map.world.load_any_world`.)"""
     source = str(path)
@@ -57,17 +73,18 @@ def load_world(path: str | Path, challenge: str) -> World:
         raise WorldFileError(f"{source}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
     except ValueError as e:
         raise WorldFileError(f"{source}: invalid JSON: {e}") from None
-    return parse_world(data, source, challenge)
+    return parse_world(data, source, challenge, profile)
 
 
-def load_heightmap_world(yaml_path: str | Path, challenge: str) -> World:
+def load_heightmap_world(yaml_path: str | Path, challenge: str, profile: str | None = None) -> World:
     """`load_world` for a .yaml/.yml: the heightmap, its sidecar, checked as any world file."""
-    return parse_world(heightmap_world_dict(yaml_path), str(yaml_path), challenge)
+    return parse_world(heightmap_world_dict(yaml_path), str(yaml_path), challenge, profile)
 
 
-def load_any_world(path: str | Path, challenge: str) -> World:
+def load_any_world(path: str | Path, challenge: str, profile: str | None = None) -> World:
     """What `--world` takes: a world file (JSON), or a course heightmap's map_server YAML
-    (.yaml/.yml) with its NAME.world.json sidecar. Any problem is a WorldFileError."""
+    (.yaml/.yml) with its NAME.world.json sidecar. Any problem is a WorldFileError.
+    `profile` (`--profile`), when given, sets scenario.profile over whatever the file says."""
     if Path(path).suffix.lower() in (".yaml", ".yml"):
-        return load_heightmap_world(path, challenge)
-    return load_world(path, challenge)
+        return load_heightmap_world(path, challenge, profile)
+    return load_world(path, challenge, profile)

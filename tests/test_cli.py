@@ -123,7 +123,8 @@ def test_python_dash_m_entry_point_runs_and_exits_lost(tmp_path):
 def test_help_names_every_option():
     done = subprocess.run([sys.executable, "-m", "emc.hospital", "--help"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0
-    for option in ("--world", "--seed", "--config", "--report", "--record", "--out", "--realtime", "CABINET"):
+    for option in ("--world", "--seed", "--config", "--report", "--record", "--out", "--realtime", "--profile",
+                   "CABINET"):
         assert option in done.stdout
 
 
@@ -174,3 +175,22 @@ def test_a_bad_seed_is_refused(tmp_path, capsys, seed, words):
     assert exit_.value.code == 2
     assert words in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_profile_pico_runs_the_real_picos_laser_and_is_won(tmp_path, capsys):
+    # the shipped escape room has no profile: --profile pico gives it the real PICO's 1081 beams
+    # over +-2.356 rad at 36 Hz with latency and sweep, and the stack still leaves the room
+    report = tmp_path / "r.json"
+    status = escape.main(["--profile", "pico", "--out", str(tmp_path), "--report", str(report), "--quiet"])
+    assert status == 0, json.loads(report.read_text())["reason"]
+    from sim.world import load_any_world
+    world = load_any_world(Path(escape.__file__).resolve().parents[1] / "maps" / "escape_2019.json", "escape",
+                           profile="pico")
+    assert world.scenario.laser.beams == 1081 and world.scenario.laser.rate_hz > 30
+    assert world.scenario.odometry.noise > 0
+
+
+def test_an_unknown_profile_is_refused(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        escape.main(["--profile", "real", "--out", str(tmp_path)])
+    assert exit_.value.code == 2 and "--profile" in capsys.readouterr().err

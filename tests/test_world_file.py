@@ -366,7 +366,7 @@ CASES = [
     ("odometry-drift", _scn(odometry={"drift": -1}), "hospital", ["scenario.odometry.drift: must be >= 0"]),
     ("odometry-offset", _scn(odometry={"offset": {"x": 0, "y": 0}}), "hospital",
      ["scenario.odometry.offset: missing key 'a'"]),
-    ("odometry-unknown", _scn(odometry={"noise": 1}), "hospital", ["scenario.odometry.noise: unknown key"]),
+    ("odometry-unknown", _scn(odometry={"nosie": 1}), "hospital", ["scenario.odometry.nosie: unknown key"]),
     ("time-limit-zero", _scn(time_limit=0), "hospital", ["scenario.time_limit: must be > 0"]),
     ("footprint-two", _scn(footprint=[[0, 0], [1, 1]]), "hospital", ["scenario.footprint: needs at least 3"]),
     ("faults-unknown", _scn(faults={"laser_drop": []}), "hospital", ["scenario.faults.laser_drop: unknown key"]),

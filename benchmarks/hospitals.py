@@ -7,6 +7,10 @@ sim/hospital_bound.py), the worst localisation error, the exhaustive pose search
 factor. Then the totals the course-map issue asks for.
 
     python benchmarks/hospitals.py [--seeds 0-49] [--variants] [--no-generated] [--heightmap SEED...]
+                                   [--profile ideal|pico] [--jobs J]
+
+`--profile pico` runs every world with the realism profile (the real PICO's laser and
+odometry, docs/world-format.md). `--jobs J` runs J worlds at a time (rows come back in order).
 
 `--heightmap SEED` also runs that generated hospital imported from its heightmap form (as
 `python -m emc.map import` would), beside its JSON.
@@ -14,6 +18,7 @@ factor. Then the totals the course-map issue asks for.
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import statistics
 import sys
 import tempfile
@@ -41,8 +46,8 @@ def _size(world: dict) -> str:
     return f"{max(xs) - min(xs):4.1f} x {max(ys) - min(ys):4.1f} m"
 
 
-def run_one(name: str, data: dict, order: list[int], config) -> dict:
-    world = parse_world(data, name, "hospital")
+def run_one(name: str, data: dict, order: list[int], config, profile: str | None = None) -> dict:
+    world = parse_world(data, name, "hospital", profile=profile)
     trial = run_trial("hospital", world, 0, config, order)
     r = trial.report
     bound = hospital_bound(world, order)["bound_s"]
@@ -52,12 +57,35 @@ def run_one(name: str, data: dict, order: list[int], config) -> dict:
            "ratio": r["sim_time_s"] / bound, "loc_max": loc["max_pos_err_m"], "searches": trial.model.fit_searches,
            "rtf": r["sim_time_s"] / max(r["wall_time_s"], 1e-9), "doors": len(r.get("door_requests", [])),
            "message": trial.model.message}
+    return row
+
+
+def print_row(row: dict) -> None:
     loc_cm = "-" if row["loc_max"] is None else f"{row['loc_max'] * 100:.1f} cm"
-    print(f"  {name:<18} {row['faces']:5d} faces {row['size']}  {r['reason']:<8} t={row['time']:6.1f} s  "
+    print(f"  {row['name']:<18} {row['faces']:5d} faces {row['size']}  {row['reason']:<8} t={row['time']:6.1f} s  "
           f"ratio={row['ratio']:.2f}  coll={row['collisions']}  loc max {loc_cm}  searches={row['searches']}  "
           f"door requests={row['doors']}  rtf={row['rtf']:.0f}x"
           + ("" if row["won"] else f"  [{row['message'][:120]}]"), flush=True)
-    return row
+
+
+def _run_task(task: tuple) -> dict:
+    name, data, order, profile = task
+    return run_one(name, data, order, load_config(), profile)
+
+
+def run_all(tasks: list[tuple], jobs: int) -> list[dict]:
+    """Every (name, data, order, profile) run, rows printed and returned in task order."""
+    rows = []
+    if jobs > 1:
+        with multiprocessing.Pool(jobs) as pool:
+            for row in pool.imap(_run_task, tasks):
+                print_row(row)
+                rows.append(row)
+    else:
+        for task in tasks:
+            rows.append(_run_task(task))
+            print_row(rows[-1])
+    return rows
 
 
 def summary(label: str, rows: list[dict]) -> None:
@@ -84,28 +112,35 @@ def main() -> int:
     parser.add_argument("--no-generated", action="store_true")
     parser.add_argument("--variants", action="store_true", help="also the 2019 map's variants")
     parser.add_argument("--heightmap", type=int, nargs="*", default=[], help="seeds also run from their heightmap")
+    parser.add_argument("--profile", choices=("ideal", "pico"), default=None, help="realism profile of every run")
+    parser.add_argument("--jobs", type=int, default=1, help="worlds run at a time")
     args = parser.parse_args()
+    if args.jobs < 1:
+        parser.error("--jobs must be at least 1")
     config = load_config()
+    print(f"profile: {args.profile or 'as each world says (ideal)'}")
     if args.variants:
         print("the 2019 hospital and its variants (cabinets 0 1 3):")
-        summary("2019 variants", [run_one(name, data, [0, 1, 3], config)
-                                  for name, data in hospital_2019_variants().items()])
+        summary("2019 variants", run_all([(name, data, [0, 1, 3], args.profile)
+                                          for name, data in hospital_2019_variants().items()], args.jobs))
     if not args.no_generated:
         print("generated hospitals:")
-        rows = []
+        tasks = []
         for seed in _seeds(args.seeds):
             data = generate_hospital(seed)
-            rows.append(run_one(f"seed {seed}", data, data["_cabinet_order"], config))
-        summary("generated hospitals", rows)
+            tasks.append((f"seed {seed}", data, data["_cabinet_order"], args.profile))
+        summary("generated hospitals", run_all(tasks, args.jobs))
     if args.heightmap:
         print("generated hospitals imported from their heightmaps:")
         with tempfile.TemporaryDirectory() as tmp:
             rows = []
             for seed in args.heightmap:
                 data = generate_hospital(seed)
-                rows.append(run_one(f"seed {seed} json", data, data["_cabinet_order"], config))
+                rows.append(run_one(f"seed {seed} json", data, data["_cabinet_order"], config, args.profile))
+                print_row(rows[-1])
                 twin, order = heightmap_twin(data, data["_cabinet_order"], tmp, f"h{seed}")
-                rows.append(run_one(f"seed {seed} heightmap", twin, order, config))
+                rows.append(run_one(f"seed {seed} heightmap", twin, order, config, args.profile))
+                print_row(rows[-1])
         summary("JSON and heightmap twins", rows)
     return 0
 

@@ -31,6 +31,9 @@ class SimSettings:
     standstill_speed: float = field(default=0.02, metadata=_in(0.0, 1.0))      # m/s: the contract's standstill
     standstill_turn: float = field(default=0.05, metadata=_in(0.0, 1.0))       # rad/s
     person_pause_distance: float = field(default=0.5, metadata=_in(0.0, 10.0))  # m: people wait for a robot this close ahead
+    # m: a faults.block appears only once the robot is this far from it (a box is put down in
+    # the robot's way, not under its nose: from 0.5 m/s PICO needs 0.1 m and a tick to stop)
+    block_clearance: float = field(default=0.5, metadata=_in(0.0, 10.0))
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

@@ -316,11 +316,15 @@ class Simulator:
             self._end("aborted", success=False)
 
     # ----------------------------------------------------------------- faults
-    def _add_clear_of_robot(self, shape: pymunk.Shape) -> bool:
-        """Add a static shape unless it would touch the robot (doors and blocks never
-        appear onto the robot: they wait until the way is clear)."""
+    def _add_clear_of_robot(self, shape: pymunk.Shape, margin: float = 0.0) -> bool:
+        """Add a static shape unless it would come within `margin` of the robot (doors and
+        blocks never appear onto the robot, and a block is not put down right in front of
+        it: they wait until the way is clear)."""
+        probe = self.robot_shape
+        if margin > 0.0:   # the footprint grown by the margin, probed and never added
+            probe = pymunk.Poly(self.robot_body, [tuple(p) for p in self.footprint], radius=margin)
         self.space.add(shape)
-        if any(hit.shape is shape for hit in self.space.shape_query(self.robot_shape)):
+        if any(hit.shape is shape for hit in self.space.shape_query(probe)):
             self.space.remove(shape)
             return False
         return True
@@ -334,7 +338,7 @@ class Simulator:
             index, block = entry
             if index not in self._block_shapes and block.t0 <= self.time + EPS_T < block.t1:
                 shape = pymunk.Poly(self.space.static_body, [tuple(p) for p in block.polygon])
-                if self._add_clear_of_robot(shape):
+                if self._add_clear_of_robot(shape, self.settings.block_clearance):
                     self._block_shapes[index] = shape
                     self._segments_dirty = True
             elif index in self._block_shapes and self.time + EPS_T >= block.t1:

@@ -223,3 +223,15 @@ def test_a_block_does_not_appear_onto_the_robot():
     scan = fresh_scan(sim)
     k = beam_nearest(scan, 0.0)
     assert abs(scan.ranges[k] - (1.8 - sim.true_pose().x)) <= 0.01 + 1e-4
+
+
+def test_a_block_waits_until_the_robot_is_half_a_metre_away():
+    # a box due at t = 0.5 s 0.3 m ahead of the standing robot appears only once it backs off
+    box = [[5.4, -0.2 + 5.0], [5.6, -0.2 + 5.0], [5.6, 0.2 + 5.0], [5.4, 0.2 + 5.0]]
+    sim = make_sim(square_room(10.0, start=pose(5.0, 5.0, 0.0),
+                               faults={"block": [{"t0": 0.5, "t1": 100.0, "polygon": box}]}))
+    drive(sim, 0.0, 0.0, 0.0, 1.0)
+    assert not sim._block_shapes                      # 0.3 m from the footprint: not yet
+    drive(sim, -0.5, 0.0, 0.0, 1.0)                   # backs off to ~0.75 m
+    drive(sim, 0.0, 0.0, 0.0, 0.2)
+    assert sim._block_shapes and not sim.ended

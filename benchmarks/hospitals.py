@@ -27,7 +27,7 @@ from emc.app import run_trial
 from emc.config import load_config
 from sim.world import parse_world
 from sim.hospital_bound import hospital_bound
-from sim.heightmap_twin import heightmap_twin
+from emc.map.twin import heightmap_twin
 from sim.hospital_gen import generate_hospital
 from sim.variants import hospital_2019_variants
 

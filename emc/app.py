@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from emc.config import Config, ConfigError, load_config
-from sim.world import load_any_world
+from emc.map.world import load_any_world
 from emc.global_map import WorldFileError, parse_map
 from sim.world import World
 from emc.world_model import WorldModel

@@ -11,7 +11,6 @@ from pathlib import Path
 from typing import Any
 
 from emc.global_map import GlobalMap, Reader, WorldFileError, parse_map
-from emc.map.world import heightmap_world_dict
 from sim.realism import PROFILES
 from sim.scenario import Scenario, parse_scenario
 
@@ -59,7 +58,7 @@ def _no_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict:
 
 def load_world(path: str | Path, challenge: str, profile: str | None = None) -> World:
     """Read and check a world file; any problem (also a missing file or bad JSON) is a WorldFileError.
-    (A course heightmap with its sidecar: `emc.map.world.load_any_world`.)"""
+    (A course heightmap with its sidecar: `emc.map.world.load_any_world`, above the simulator.)"""
     source = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -74,17 +73,3 @@ def load_world(path: str | Path, challenge: str, profile: str | None = None) -> 
     except ValueError as e:
         raise WorldFileError(f"{source}: invalid JSON: {e}") from None
     return parse_world(data, source, challenge, profile)
-
-
-def load_heightmap_world(yaml_path: str | Path, challenge: str, profile: str | None = None) -> World:
-    """`load_world` for a .yaml/.yml: the heightmap, its sidecar, checked as any world file."""
-    return parse_world(heightmap_world_dict(yaml_path), str(yaml_path), challenge, profile)
-
-
-def load_any_world(path: str | Path, challenge: str, profile: str | None = None) -> World:
-    """What `--world` takes: a world file (JSON), or a course heightmap's map_server YAML
-    (.yaml/.yml) with its NAME.world.json sidecar. Any problem is a WorldFileError.
-    `profile` (`--profile`), when given, sets scenario.profile over whatever the file says."""
-    if Path(path).suffix.lower() in (".yaml", ".yml"):
-        return load_heightmap_world(path, challenge, profile)
-    return load_world(path, challenge, profile)

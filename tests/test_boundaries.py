@@ -6,8 +6,9 @@ import ast
 from pathlib import Path
 
 EMC = Path(__file__).resolve().parents[1] / "emc"
-# the entry points that choose the IO or read whole worlds: the runs, and `python -m emc.map`
-WIRING = {EMC / "app.py", EMC / "map" / "__main__.py", EMC / "map" / "show.py"}
+# the entry points that choose the IO or read whole worlds: the runs, and the course-map tool
+# (`python -m emc.map`, whose worlds carry a scenario for the simulator: `--world` reads them)
+WIRING = {EMC / "app.py", *(EMC / "map" / name for name in ("__main__.py", "show.py", "world.py", "twin.py"))}
 
 
 def _imported_roots(path: Path) -> set[str]:

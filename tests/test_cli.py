@@ -183,7 +183,7 @@ def test_profile_pico_runs_the_real_picos_laser_and_is_won(tmp_path, capsys):
     report = tmp_path / "r.json"
     status = escape.main(["--profile", "pico", "--out", str(tmp_path), "--report", str(report), "--quiet"])
     assert status == 0, json.loads(report.read_text())["reason"]
-    from sim.world import load_any_world
+    from emc.map.world import load_any_world
     world = load_any_world(Path(escape.__file__).resolve().parents[1] / "maps" / "escape_2019.json", "escape",
                            profile="pico")
     assert world.scenario.laser.beams == 1081 and world.scenario.laser.rate_hz > 30

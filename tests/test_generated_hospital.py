@@ -9,7 +9,7 @@ import pytest
 from emc.app import run_trial
 from emc.config import load_config
 from sim.world import parse_world
-from sim.heightmap_twin import heightmap_twin
+from emc.map.twin import heightmap_twin
 from sim.hospital_gen import generate_hospital
 
 CONFIG = load_config()

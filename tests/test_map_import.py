@@ -16,7 +16,7 @@ from emc.map.__main__ import main
 from emc.map.heightmap import COURSE_RESOLUTION, read_heightmap, trace_outlines
 from emc.map.show import MAX_IMAGE_PX, draw_world
 from emc.map.world import import_heightmap
-from sim.world import load_any_world
+from emc.map.world import load_any_world
 from emc.visualization import ORANGE, RED
 from emc.global_map import WorldFileError
 from sim.world import parse_world

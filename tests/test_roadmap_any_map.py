@@ -9,7 +9,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from emc.config import load_config
-from sim.world import load_any_world
+from emc.map.world import load_any_world
 from emc.planner.roadmap import build_roadmap
 from sim.world import parse_world
 from sim.hospital_gen import generate_hospital

@@ -19,7 +19,8 @@ from emc.world_model import WorldModel
 from sim import realism
 from sim.laser import cast, cast_swept
 from sim.scenario import LaserSpec, OdometrySpec
-from sim.world import load_any_world, with_profile
+from emc.map.world import load_any_world
+from sim.world import with_profile
 
 RECORDING = Path(__file__).resolve().parents[2] / "shared" / "reference" / "pico_real_scans_2019-05-07.npz"
 DT = 0.01            # the simulator's default physics sub-step

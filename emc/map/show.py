@@ -19,7 +19,7 @@ from emc.config import Config, load_config
 from emc.planner.roadmap import Roadmap, build_roadmap
 from emc.visualization import (BLACK, BLUE, CABINET, DARK_BLUE, DEST_RED, FINISH, FONT, HEADER_PX, LOOSE,
                                ORANGE, PERSON, PURPLE, RED, START_GREEN, WHITE, Canvas, save_png)
-from sim.world import load_any_world
+from emc.map.world import load_any_world
 from sim.world import World
 
 MAX_IMAGE_PX = 2000                # the image's width and height at most, whatever the map's size

@@ -1,5 +1,5 @@
 """A heightmap made into a hospital world (the contract's JSON form), and YAML worlds with their
-sidecar (`NAME.world.json` beside `NAME.yaml`) for `--world` (read by `sim.world.load_any_world`).
+sidecar (`NAME.world.json` beside `NAME.yaml`) for `--world` (`load_any_world`, which hands them to `sim.world` to check).
 
 The steps: classify the pixels; pick the robot's floor (the floor region holding the start,
 or the largest one); close the map with the image's border when that floor runs to the edge;
@@ -20,6 +20,7 @@ from emc.map.cabinets import (START_CLEARANCE, START_MIN_SIDE, Cabinet, cabinet_
 from emc.map.heightmap import (Heightmap, MapImportError, find_doors, floor_regions, outline_segments,
                                read_heightmap, touches_edge, trace_outlines)
 from emc.global_map import WorldFileError
+from sim.world import World, load_world, parse_world
 
 SQUARES = "squares"                # cabinets: every square block
 COORD_DIGITS = 4                   # coordinates written to 0.1 mm
@@ -213,3 +214,17 @@ def heightmap_world_dict(yaml_path: str | Path) -> dict:
     scenario.update(extra)
     world["_comment"] += f" Sidecar: {src}."
     return world
+
+
+def load_heightmap_world(yaml_path: str | Path, challenge: str, profile: str | None = None) -> World:
+    """`load_world` for a .yaml/.yml: the heightmap, its sidecar, checked as any world file."""
+    return parse_world(heightmap_world_dict(yaml_path), str(yaml_path), challenge, profile)
+
+
+def load_any_world(path: str | Path, challenge: str, profile: str | None = None) -> World:
+    """What `--world` takes: a world file (JSON), or a course heightmap's map_server YAML
+    (.yaml/.yml) with its NAME.world.json sidecar. Any problem is a WorldFileError.
+    `profile` (`--profile`), when given, sets scenario.profile over whatever the file says."""
+    if Path(path).suffix.lower() in (".yaml", ".yml"):
+        return load_heightmap_world(path, challenge, profile)
+    return load_world(path, challenge, profile)

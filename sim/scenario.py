@@ -207,15 +207,21 @@ def _check_start(r: Reader, start: Pose, footprint: np.ndarray, gmap: GlobalMap,
             r.fail(where, f"({start.x:g}, {start.y:g}) lies outside the start area's free region")
 
 
+def _with_defaults(r: Reader, raw: Any, where: str, spec: type, pico: dict, profile: str) -> dict:
+    """The object at `where` (only `spec`'s keys), each absent key taking `spec`'s default, or
+    under "pico" the PICO value from `pico` where it has one: keys given always win."""
+    given = r.object(raw, where, tuple(spec.__dataclass_fields__))
+    base = dict(spec().__dict__)
+    if profile == "pico":
+        base.update(pico)
+    return {**base, **given}
+
+
 def _parse_laser(r: Reader, raw: Any, profile: str = "ideal") -> LaserSpec:
     """The laser; every key the file leaves out takes the profile's value: LaserSpec's defaults
     under "ideal", `sim.realism.PICO_LASER` under "pico"."""
     w = "scenario.laser"
-    d = r.object(raw, w, tuple(LaserSpec.__dataclass_fields__))
-    base = dict(LaserSpec().__dict__)
-    if profile == "pico":
-        base.update(realism.PICO_LASER)
-    d = {**base, **d}
+    d = _with_defaults(r, raw, w, LaserSpec, realism.PICO_LASER, profile)
     beams = d["beams"]
     if isinstance(beams, bool) or not isinstance(beams, int) or beams < 2:
         r.fail(f"{w}.beams", f"expected an integer >= 2, got {beams!r}")
@@ -242,11 +248,7 @@ def _parse_odometry(r: Reader, raw: Any, profile: str = "ideal") -> OdometrySpec
     """The odometry; absent realism keys are 0 under "ideal", `sim.realism.PICO_ODOMETRY` under
     "pico" (drift and offset are not realism keys: the same defaults under both)."""
     w = "scenario.odometry"
-    d = r.object(raw, w, tuple(OdometrySpec.__dataclass_fields__))
-    base = dict(OdometrySpec().__dict__)
-    if profile == "pico":
-        base.update(realism.PICO_ODOMETRY)
-    d = {**base, **d}
+    d = _with_defaults(r, raw, w, OdometrySpec, realism.PICO_ODOMETRY, profile)
     drift = r.number(d["drift"], f"{w}.drift", lo=0.0)
     offset = d["offset"]
     return OdometrySpec(drift, None if offset is None else r.pose(offset, f"{w}.offset"),

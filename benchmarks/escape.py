@@ -6,10 +6,15 @@ walls at PICO's top speed, 0.5 m/s on each axis = 0.71 m/s; turning costs a holo
 nothing), so that "slow" means slow for that room.
 
     python benchmarks/escape.py [--rooms N] [--laser default|pico|both] [--jobs J]
-                                [--save-failures DIR] [--verbose]
+                                [--corridor MIN,MAX] [--profile ideal|pico] [--save-failures DIR]
+                                [--verbose]
 
 Runs: escape_2019.json with seeds 0-9, and generated rooms 0..N-1 (room k runs with
-simulator seed k), for each laser chosen. Results come back in task order, so they do not
+simulator seed k), for each laser chosen. `--corridor 0.5,0.6` draws the generated rooms'
+corridor widths from that range instead of the generator's (and leaves out escape_2019.json,
+whose corridor is 1 m): the narrow-corridor benchmark. `--profile pico` runs every world with
+the realism profile (sim/realism.py: the real PICO's laser timing, noise and mixed pixels, its
+odometry's noise), on top of the laser chosen. Results come back in task order, so they do not
 depend on --jobs. Failing worlds written by --save-failures re-run with
 `python -m emc.escape --world FILE --seed SEED`. Exit status is always 0: it prints.
 """
@@ -20,6 +25,7 @@ import copy
 import json
 import math
 import multiprocessing
+import re
 import statistics
 import sys
 import time
@@ -40,38 +46,57 @@ LASERS = {"default": None, "pico": {"beams": 1081, "angle_min": -2.356, "angle_m
 STANDSTILL_LIMIT = 30.0           # the course's limit on standing still (s)
 
 
-def world_dict(world: str, seed: int, laser: str) -> dict:
+def world_dict(world: str, seed: int, laser: str, corridor: tuple[float, float] | None = None) -> dict:
     """The world file of one run, exactly as the simulator gets it (and as --save-failures writes it)."""
     if world == "escape_2019":
         data = json.loads(MAP_2019.read_text())
         if LASERS[laser] is not None:
             data.setdefault("scenario", {})["laser"] = dict(LASERS[laser])
         return data
-    return generate_room(seed, laser=LASERS[laser])
+    return generate_room(seed, laser=LASERS[laser], corridor_width=corridor)
 
 
-def tasks(rooms: int, lasers: list[str]) -> list[tuple[str, str, int]]:
-    """(laser, world, seed) of every run, in the order they are reported."""
+def tasks(rooms: int, lasers: list[str], corridor: tuple[float, float] | None = None, profile: str | None = None
+          ) -> list[tuple[str, str, int, tuple[float, float] | None, str | None]]:
+    """(laser, world, seed, corridor range, profile) of every run, in the order they are reported."""
     out = []
     for laser in lasers:
-        out += [(laser, "escape_2019", s) for s in MAP_SEEDS]
-        out += [(laser, "room", s) for s in range(rooms)]
+        if corridor is None:
+            out += [(laser, "escape_2019", s, None, profile) for s in MAP_SEEDS]
+        out += [(laser, "room", s, corridor, profile) for s in range(rooms)]
     return out
+
+
+def corridor_range(text: str) -> tuple[float, float]:
+    """--corridor MIN,MAX (or one width)."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not MIN,MAX in metres: {text!r}") from None
+    if len(values) == 1:
+        values *= 2
+    if len(values) != 2 or not 0.0 < values[0] <= values[1]:
+        raise argparse.ArgumentTypeError(f"not MIN,MAX in metres with 0 < MIN <= MAX: {text!r}")
+    return values[0], values[1]
 
 
 _CONFIG = None
 
 
-def run_one(task: tuple[str, str, int]) -> dict:
+def run_one(task: tuple[str, str, int, tuple[float, float] | None, str | None]) -> dict:
     """One trial and its bound. Never raises: a harness failure is reported as aborted."""
     global _CONFIG
-    laser, world_name, seed = task
+    laser, world_name, seed, corridor, profile = task
     if _CONFIG is None:  # once per worker process
         _CONFIG = load_config()
     source = str(MAP_2019.relative_to(ROOT)) if world_name == "escape_2019" else f"room-{seed}"
-    out = {"laser": laser, "world": world_name, "seed": seed, "source": source}
+    out = {"laser": laser, "world": world_name, "seed": seed, "source": source, "corridor": corridor,
+           "profile": profile}
     try:
-        world = parse_world(world_dict(world_name, seed, laser), source, "escape")
+        data = world_dict(world_name, seed, laser, corridor)
+        width = re.search(r"Corridor ([0-9.]+) m wide", data.get("_comment", ""))
+        out["corridor_m"] = float(width.group(1)) if width else (1.0 if world_name == "escape_2019" else math.nan)
+        world = parse_world(data, source, "escape", profile=profile)
         bound = escape_bound(world)
         out.update(bound_s=bound["bound_s"], path_length_m=bound["path_length_m"])
         trial = run_trial("escape", world, seed, _CONFIG, verbose=False)
@@ -96,7 +121,8 @@ def label(r: dict) -> str:
 
 def run_line(r: dict) -> str:
     ratio = f"{r['ratio']:5.2f}" if math.isfinite(r["ratio"]) else "    -"
-    line = (f"  {r['laser']:<7} {label(r):<22} {r['reason']:<9} t={r['sim_time_s']:6.1f} s  "
+    line = (f"  {r['laser']:<7} {label(r):<22} w={r.get('corridor_m', math.nan):4.2f} m  "
+            f"{r['reason']:<9} t={r['sim_time_s']:6.1f} s  "
             f"bound={r['bound_s']:5.1f} s  ratio={ratio}  collisions={r['collisions']}  "
             f"standstill={r['max_standstill_s']:5.1f} s  driven={r['distance_m']:5.2f} m  "
             f"wall={r['wall_time_s']:5.1f} s")
@@ -140,9 +166,10 @@ def save_failures(results: list[dict], folder: Path) -> list[str]:
             continue
         name = "escape_2019" if r["world"] == "escape_2019" else f"room-{r['seed']}"
         path = folder / f"{name}_seed{r['seed']}_{r['laser']}.json"
-        data = copy.deepcopy(world_dict(r["world"], r["seed"], r["laser"]))
+        data = copy.deepcopy(world_dict(r["world"], r["seed"], r["laser"], r["corridor"]))
         path.write_text(json.dumps(data, indent=1) + "\n")
-        lines.append(f"  {r['reason']:<9} python -m emc.escape --world {path} --seed {r['seed']}")
+        profile = f" --profile {r['profile']}" if r.get("profile") else ""
+        lines.append(f"  {r['reason']:<9} python -m emc.escape --world {path} --seed {r['seed']}{profile}")
     return lines
 
 
@@ -151,11 +178,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rooms", type=int, default=100, help="generated rooms, seeds 0..N-1 (default 100)")
     parser.add_argument("--laser", choices=("default", "pico", "both"), default="both")
     parser.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    parser.add_argument("--corridor", type=corridor_range, metavar="MIN,MAX",
+                        help="generated rooms' corridor width range in m, e.g. 0.5,0.6 (leaves out escape_2019.json)")
+    parser.add_argument("--profile", choices=("ideal", "pico"), default=None,
+                        help="realism profile of every run (default: as each world says, ideal)")
     parser.add_argument("--save-failures", metavar="DIR", help="write every lost run's world file here")
     parser.add_argument("--verbose", action="store_true", help="one line per run")
     args = parser.parse_args(argv)
     lasers = ["default", "pico"] if args.laser == "both" else [args.laser]
-    todo = tasks(max(0, args.rooms), lasers)
+    todo = tasks(max(0, args.rooms), lasers, args.corridor, args.profile)
 
     started = time.perf_counter()
     progress = sys.stderr.isatty()
@@ -179,7 +210,11 @@ def main(argv: list[str] | None = None) -> int:
     if progress and not args.verbose:
         sys.stderr.write("\n")
 
-    print(f"escape benchmark: escape_2019.json x {len(MAP_SEEDS)} seeds + {args.rooms} generated rooms, "
+    what = (f"escape_2019.json x {len(MAP_SEEDS)} seeds + {args.rooms} generated rooms" if args.corridor is None
+            else f"{args.rooms} generated rooms, corridor {args.corridor[0]:.2f}-{args.corridor[1]:.2f} m")
+    if args.profile:
+        what += f", profile {args.profile}"
+    print(f"escape benchmark: {what}, "
           f"{len(todo)} runs in {time.perf_counter() - started:.0f} s wall ({args.jobs} jobs)")
     for laser in lasers:
         for what, group in (("escape_2019.json", lambda r: r["world"] == "escape_2019"),

@@ -36,6 +36,9 @@ class Mode(Enum):
     PP_MODE_DRIVE_TO_DOOR = "drive to door"
     PP_MODE_DRIVE_TO_EXIT = "drive to exit"
     PP_MODE_EXPLORE = "explore"             # our fallback: move to another spot of the room
+    # the drive's mode for a narrow mouth: as MODE_EXECUTE, and a turn that only takes the
+    # footprint further from what is already within the guard margin stays allowed
+    DC_MODE_SQUEEZE = "squeeze"
 
 
 class Status(Enum):

@@ -124,10 +124,22 @@ def _panel_count(rng: np.random.Generator, span: float) -> int:
     return int(rng.integers(1, most + 1))
 
 
-def generate_room(seed: int, laser: dict | None = None) -> dict:
+def generate_room(seed: int, laser: dict | None = None,
+                  corridor_width: float | tuple[float, float] | None = None) -> dict:
     """A random escape world (a world-file dict) by the 2019 rules; the same dict for the same
     seed. `laser`, when given, becomes scenario.laser (e.g. the real PICO's
-    {"beams": 1081, "angle_min": -2.356, "angle_max": 2.356})."""
+    {"beams": 1081, "angle_min": -2.356, "angle_max": 2.356}). `corridor_width`, a width (m)
+    or a (min, max) range to draw it from, replaces CORRIDOR_WIDTH_RANGE (the rules allow
+    0.5-1.5 m); the draw takes the same place in the seed's random stream, so everything
+    else drawn before it is the same room (None: the room of the seed, unchanged)."""
+    if corridor_width is None:
+        width_range = CORRIDOR_WIDTH_RANGE
+    elif isinstance(corridor_width, (int, float)):
+        width_range = (float(corridor_width), float(corridor_width))
+    else:
+        width_range = (float(corridor_width[0]), float(corridor_width[1]))
+    if not 0.0 < width_range[0] <= width_range[1]:
+        raise ValueError(f"corridor_width: {corridor_width!r} is not a width or a (min, max) range")
     rng = np.random.default_rng(seed)
     width = float(rng.uniform(*WIDTH_RANGE))
     depth = float(rng.uniform(*DEPTH_RANGE))
@@ -135,7 +147,7 @@ def generate_room(seed: int, laser: dict | None = None) -> dict:
     sides = [_Side(corners[k], corners[(k + 1) % 4]) for k in range(4)]
 
     exit_side = int(rng.integers(4))
-    corridor_width = float(rng.uniform(*CORRIDOR_WIDTH_RANGE))
+    corridor_width = float(rng.uniform(*width_range))
     flush = None                                 # None, "start" or "end" corner of exit_side
     if rng.random() < FLUSH_PROBABILITY:
         flush = "start" if rng.random() < 0.5 else "end"

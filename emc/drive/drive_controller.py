@@ -5,6 +5,11 @@ itself in: the map once fitted, else the zero frame); MODE_IDLE and MODE_DISABLE
 Status: STATE_DONE on arrival (0.1 m, 0.1 rad), STATE_BUSY on the way, STATE_ERROR when
 blocked (no progress for a while, or the target inside an obstacle) so that the planner
 and the task manager can react.
+
+The laser sees only ahead: where the heading asked for would leave the way to the target in
+the blind sector, the robot holds the nearest heading that sees it (well inside the field of
+view) and turns to the one asked for only once it would otherwise arrive before it could
+(committed, blind and slow, for the rest of that target).
 """
 from __future__ import annotations
 
@@ -22,6 +27,8 @@ HALF_X, HALF_Y = FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y
 # margin: (share of the velocity, keep the turn)
 SWEEP_FALLBACKS = ((1.0, True), (1.0, False), (0.5, False), (0.25, False), (0.0, True))
 NEW_TARGET = 0.5  # m, or rad of heading: a target this far from the last one is a new one (progress afresh)
+BLIND_GAP_CAP = 0.15  # rad: a point remembered in the blind sector stands for the beams of at most this angle
+COMMIT_SLACK = 0.5  # s: a blind robot turns to the heading asked for this long before it could still make it
 
 
 class DriveController:
@@ -31,9 +38,11 @@ class DriveController:
         self._target: Pose | None = None
         self._best = math.inf
         self._best_time = 0.0
+        self._target_now: Pose | None = None   # the target of this tick
+        self._committed: Pose | None = None    # the target the robot turns to the heading of, blind or not
 
     def step(self, world: WorldModel) -> None:
-        if world.drive_mode != Mode.MODE_EXECUTE or world.next_node is None:
+        if world.drive_mode not in (Mode.MODE_EXECUTE, Mode.DC_MODE_SQUEEZE) or world.next_node is None:
             world.command = ZERO_TWIST
             world.drive_status = Status.STATE_DONE
             self._target = None
@@ -52,18 +61,23 @@ class DriveController:
             world.command = ZERO_TWIST
             world.drive_status = Status.STATE_ERROR
             return
+        self._target_now = target
         scan = world.laser
         fov = None if scan is None else scan.field_of_view()
-        world.command = self.command(np.array((rel.x, rel.y)), heading_error, world.proximity, final, fov)
+        increment = 0.0 if scan is None else abs(float(scan.angle_increment))
+        world.command = self.command(np.array((rel.x, rel.y)), heading_error, world.proximity, final, fov, increment,
+                                     squeeze=world.drive_mode == Mode.DC_MODE_SQUEEZE)
         world.drive_status = Status.STATE_BUSY
 
     def command(self, target_xy: np.ndarray, heading_error: float, points: np.ndarray, final: bool,
-                fov: tuple[float, float] | None = None) -> Twist:
+                fov: tuple[float, float] | None = None, increment: float = 0.0, squeeze: bool = False) -> Twist:
         """The potential-field velocity towards a target given in the robot frame; `fov` is the
-        laser's field of view (angle_min, angle_max)."""
+        laser's field of view (angle_min, angle_max) and `increment` its beams' spacing;
+        `squeeze` allows the turns that fit the footprint into a narrow mouth (DC_MODE_SQUEEZE)."""
         c = self.config
+        laser = None if fov is None or increment <= 0.0 else (fov[0], fov[1], increment)
         velocity = pf.attraction(target_xy, c.max_speed, c.slow_radius if final else 0.0)
-        push = pf.repulsion(points, HALF_X, HALF_Y, c.repulsion_influence, c.repulsion_gain)
+        push = pf.repulsion(points, HALF_X, HALF_Y, c.repulsion_influence, c.repulsion_gain, laser, BLIND_GAP_CAP)
         if final:  # a destination may lie close to something (a cabinet): fade the push out on arrival
             push = push * min(1.0, float(np.hypot(*target_xy)) / c.slow_radius) ** 2
         velocity = velocity + push
@@ -74,14 +88,30 @@ class DriveController:
             # and turn until it can see its way
             bearing = math.atan2(velocity[1], velocity[0])
             lo, hi = fov[0] + c.blind_margin, fov[1] - c.blind_margin
-            if not lo <= bearing <= hi:
+            # the way to the target (not the push's, which swings about near walls)
+            way = math.atan2(target_xy[1], target_xy[0])
+            seeing = pf.seeing_turn(way, heading_error, lo + c.blind_margin, hi - c.blind_margin)
+            if seeing is not None and not self._commit(target_xy, velocity, heading_error, seeing):
+                # the heading asked for would not see the way, and there is time to turn to it
+                # later: keep the nearest heading that sees the way, well inside the field of
+                # view (a heading held at its edge is blind every other tick, and slow)
+                turn = pf.heading_rate(seeing, c.heading_gain, self.robot.max_va)
+                if not lo <= bearing <= hi:
+                    speed = float(np.hypot(*velocity))
+                    if speed > c.blind_speed:
+                        velocity = velocity * (c.blind_speed / speed)
+            elif not lo <= bearing <= hi:
                 speed = float(np.hypot(*velocity))
                 if speed > c.blind_speed:
                     velocity = velocity * (c.blind_speed / speed)
                 if abs(heading_error) < c.blind_heading_error:
                     # nearly at the heading asked for, yet blind that way (a detour, a step
-                    # aside): turn until the laser covers the way
-                    turn = pf.heading_rate(bearing - min(max(bearing, lo), hi), c.heading_gain, self.robot.max_va)
+                    # aside): turn until the laser covers the way, but never further than
+                    # blind_heading_error from the heading asked for (beyond it the heading
+                    # control would turn back: the robot would swing to and fro, blind)
+                    see = bearing - min(max(bearing, lo), hi)
+                    see = min(max(see, heading_error - c.blind_heading_error), heading_error + c.blind_heading_error)
+                    turn = pf.heading_rate(see, c.heading_gain, self.robot.max_va)
                 # else: the heading asked for faces the way (the planner heads every node so that
                 # the robot travels on its diagonal, in view), so the heading control turns it there
         guarded = pf.guard_speed(velocity, points, HALF_X, HALF_Y, c.guard_margin, c.guard_deceleration, c.guard_latency)
@@ -90,9 +120,29 @@ class DriveController:
             guarded = pf.slide(velocity, points, HALF_X, HALF_Y, c.guard_margin, c.guard_deceleration,
                                c.guard_latency, c.slide_directions, c.slide_max_angle)
         velocity = guarded
-        if not pf.rotation_is_clear(points, turn * c.turn_lookahead, HALF_X + c.guard_margin, HALF_Y + c.guard_margin):
-            turn = 0.0  # a corner would swing into something: drive on, turn later
+        if not pf.rotation_is_clear(points, turn * c.turn_lookahead, HALF_X + c.guard_margin, HALF_Y + c.guard_margin) \
+                and not (squeeze and pf.sweep_is_clear(points, np.zeros(2), turn, c.turn_lookahead, HALF_X, HALF_Y,
+                                                        c.guard_margin)):
+            # a corner would swing into something: drive on, turn later (unless squeezing and
+            # the turn only takes the footprint further from what is already within the
+            # margin: squeezed into a narrow mouth at a slant, the turn that fits it in must
+            # stay allowed; elsewhere it swings the robot about beside people and boxes)
+            turn = 0.0
         return self._swept(velocity, turn, points)
+
+    def _commit(self, target_xy: np.ndarray, velocity: np.ndarray, heading_error: float, seeing: float) -> bool:
+        """Whether to turn to the heading asked for now, blind or not: once the robot would
+        reach the target before it could turn the rest of the way (then for as long as the
+        target stays the same one)."""
+        if self._committed is not None and _same_target(self._committed, self._target_now):
+            return True
+        self._committed = None
+        rest = abs(float(wrap_angle(heading_error - seeing)))
+        arrive = float(np.hypot(*target_xy)) / max(float(np.hypot(*velocity)), 1e-3)
+        if arrive <= rest / self.robot.max_va + COMMIT_SLACK:
+            self._committed = self._target_now
+            return True
+        return False
 
     def _swept(self, velocity: np.ndarray, turn: float, points: np.ndarray) -> Twist:
         """The command itself if the motion it starts keeps clear of every point until the

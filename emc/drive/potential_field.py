@@ -3,7 +3,9 @@
 Attraction pulls the robot towards its target; every laser point within the proximity
 radius pushes it away, harder the closer it is to the footprint (not to the centre: PICO
 is a 0.2 x 0.4 m box, and a door jamb meets its corner first). The sum is a velocity in
-the robot frame. A last guard limits the speed along that velocity so the robot can
+the robot frame. Points in the laser's blind sector are known walls sampled every few
+centimetres, not beams a few millimetres apart: each pushes for the beams it stands for
+(`beam_weights`), so a wall behind pushes as hard as a wall in view. A last guard limits the speed along that velocity so the robot can
 always stop before its footprint would touch a point: the field steers, the guard makes
 sure nothing is hit. Because the laser points and the footprint are in the robot frame,
 the guard also plays the command forward (`sweep_is_clear`): a turn while driving swings
@@ -42,9 +44,12 @@ def attraction(target: np.ndarray, speed: float, slow_radius: float) -> np.ndarr
     return target / dist * scale
 
 
-def repulsion(points: np.ndarray, half_x: float, half_y: float, influence: float, gain: float) -> np.ndarray:
+def repulsion(points: np.ndarray, half_x: float, half_y: float, influence: float, gain: float,
+              laser: tuple[float, float, float] | None = None, cap: float = 0.0) -> np.ndarray:
     """Sum of the pushes of all points closer than `influence` to the footprint: each
-    gain * (1/d - 1/influence), pointing from the point to the robot."""
+    gain * (1/d - 1/influence), pointing from the point to the robot, times the laser beams
+    it stands for (`beam_weights`, given the laser's (angle_min, angle_max, increment); else
+    1 each)."""
     if len(points) == 0:
         return np.zeros(2)
     dist, unit = footprint_clearance(points, half_x, half_y)
@@ -52,8 +57,40 @@ def repulsion(points: np.ndarray, half_x: float, half_y: float, influence: float
     if not np.any(near):
         return np.zeros(2)
     magnitude = gain * (1.0 / dist[near] - 1.0 / influence)
+    w = np.ones(len(magnitude)) if laser is None else beam_weights(points[near], laser, cap)
     # average rather than sum: a wall of 200 beams must not push 200 times harder than a pole
-    return -(unit[near] * magnitude[:, None]).sum(axis=0) / max(1.0, math.sqrt(np.count_nonzero(near)))
+    return -(unit[near] * (magnitude * w)[:, None]).sum(axis=0) / max(1.0, math.sqrt(float(w.sum())))
+
+
+def beam_weights(points: np.ndarray, laser: tuple[float, float, float], cap: float) -> np.ndarray:
+    """How many laser beams each point (robot frame) stands for, given the laser's
+    (angle_min, angle_max, increment): 1 inside its field of view, where the points are the
+    beams'; in the blind sector, where they are known walls sampled every few centimetres,
+    the beams that the angle between a point and its neighbours by bearing would hold (at
+    most `cap` radians' worth). A wall behind the robot then pushes as hard as it would if
+    the laser saw it: in a corridor driven sideways, one wall seen and the other remembered,
+    the robot is pushed to the middle, not onto the remembered wall."""
+    lo, hi, increment = laser
+    weights = np.ones(len(points))
+    if len(points) == 0 or increment <= 0.0:
+        return weights
+    bearing = np.arctan2(points[:, 1], points[:, 0])
+    blind = np.flatnonzero((bearing < lo) | (bearing > hi))
+    if len(blind) == 0:
+        return weights
+    # bearings round the back from the field of view's last beam: the blind sector's points
+    # in one run, however it straddles +-pi
+    b = (bearing[blind] - hi) % (2.0 * math.pi)
+    order = np.argsort(b)
+    b = b[order]
+    gaps = np.minimum(np.diff(b), cap)
+    share = np.full(len(b), increment)
+    if len(b) > 1:  # half the gap to each neighbour; the run's two ends count their one gap whole
+        share = np.concatenate((gaps, [0.0])) / 2.0 + np.concatenate(([0.0], gaps)) / 2.0
+        share[0] += gaps[0] / 2.0
+        share[-1] += gaps[-1] / 2.0
+    weights[blind[order]] = np.maximum(share, increment) / increment
+    return weights
 
 
 def free_distance(points: np.ndarray, direction: np.ndarray, half_x: float, half_y: float) -> float:
@@ -129,6 +166,19 @@ def clip_per_axis(velocity: np.ndarray, max_x: float, max_y: float) -> np.ndarra
 def heading_rate(error: float, gain: float, max_rate: float) -> float:
     """Proportional heading control, capped."""
     return max(-max_rate, min(max_rate, gain * error))
+
+
+def seeing_turn(bearing: float, heading_error: float, lo: float, hi: float) -> float | None:
+    """None when turning by `heading_error` leaves the bearing of the way (robot frame) within
+    [lo, hi]; else the turn nearest to `heading_error` that brings it there (to lo or hi,
+    whichever edge the way is nearer to, round the circle)."""
+    ahead = float((bearing - heading_error + math.pi) % (2.0 * math.pi) - math.pi)  # the way, once turned
+    if lo <= ahead <= hi:
+        return None
+    past_hi = (ahead - hi) % (2.0 * math.pi)
+    before_lo = (lo - ahead) % (2.0 * math.pi)
+    edge = hi if past_hi <= before_lo else lo
+    return float((bearing - edge + math.pi) % (2.0 * math.pi) - math.pi)
 
 
 def rotation_is_clear(points: np.ndarray, angle: float, half_x: float, half_y: float, steps: int = 4) -> bool:

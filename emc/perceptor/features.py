@@ -165,36 +165,63 @@ def see_through(door: Door, scan_angles: np.ndarray, scan_ranges: np.ndarray, po
     return None
 
 
+GEOMETRY_SLACK = 0.03   # m: a pairing this much wider than the door kept is the same pairing, seen anew
+GEOMETRY_STALE = 2.0    # s: a door's geometry not seen again for this long gives way to whatever pairs now
+
+
 def track_doors(previous: list[Door], current: list[Door], votes: dict[int, bool | None], time: float,
                 config: FeaturesConfig) -> list[Door]:
-    """Carry doors and their votes over time, matching openings by their centres."""
+    """Carry doors and their votes over time, matching openings by their centres.
+
+    A door takes the newest geometry when it is as narrow as the one it has (within
+    GEOMETRY_SLACK; the same jambs seen again) or that one has not been seen for
+    GEOMETRY_STALE (`last_seen` is when the geometry was last confirmed): one opening pairs
+    its jamb with other ends or wall points too, wider and slanted, as walls come and go
+    from scan to scan, and a narrow corridor's axis must not swing with them."""
     tracked = [d for d in previous]
     for k, door in enumerate(current):
         match = next((t for t in tracked if np.hypot(*(t.centre - door.centre)) <= config.door_match_distance), None)
         if match is None:
             match = door
             tracked.append(match)
-        else:  # the newest geometry, on the side of the room it was first seen from
+            match.last_seen = time
+        elif (door.width <= match.width + GEOMETRY_SLACK or (door.certain and not match.certain)
+              or time - match.last_seen >= GEOMETRY_STALE):
+            # the newest geometry, on the side of the room it was first seen from
             side = match.axis
             match.a, match.b, match.certain, match.evidence = door.a, door.b, door.certain or match.certain, door.evidence
             match.axis = door.axis if np.dot(door.axis, side) >= 0 else -door.axis
+            match.last_seen = time
         vote = votes.get(k)
         if vote is True:
             match.open_votes += 1
         elif vote is False:
             match.closed_votes += 1
-        match.last_seen = time
     return tracked
 
 
-def find_exit(door: Door, walls: list[Wall], config: FeaturesConfig) -> Exit:
+def find_exit(door: Door, walls: list[Wall], config: FeaturesConfig, prior: Exit | None = None) -> Exit:
     """The corridor behind a door: its walls run along the door's axis on either side of
     its centre. Their lateral offsets and directions refine the axis; how far they reach
-    says how much of the corridor has been seen."""
-    axis = door.axis
+    says how much of the corridor has been seen.
+
+    `prior` is the exit found a moment ago: when the door's own geometry finds no corridor
+    walls on both sides (one jamb paired with a point further along slants the door, and
+    a slanted door misses a narrow corridor's walls) but the prior was found from them and
+    lies at this door, the walls are looked for along the prior's axis instead, and the
+    prior is kept if they are not found there either."""
+    found = _corridor(door.centre, door.axis, door.width, walls, config)
+    if found.open_end or prior is None or not prior.open_end \
+            or np.hypot(*(prior.entrance - door.centre)) > config.door_match_distance:
+        return found
+    again = _corridor(prior.entrance, prior.axis, prior.width, walls, config)
+    return again if again.open_end else prior
+
+
+def _corridor(centre: np.ndarray, axis: np.ndarray, width: float, walls: list[Wall], config: FeaturesConfig) -> Exit:
+    """The corridor along `axis` from an opening of `width` at `centre` (find_exit)."""
     across = np.array((-axis[1], axis[0]))
-    centre = door.centre
-    half = door.width / 2.0
+    half = width / 2.0
     sides: dict[int, list[tuple[float, float, float]]] = {-1: [], 1: []}
     reach = 0.0
     open_end = False
@@ -223,10 +250,8 @@ def find_exit(door: Door, walls: list[Wall], config: FeaturesConfig) -> Exit:
         weights = [s[2] for k in (1, -1) for s in sides[k]]
         axis_angle = math.atan2(np.average(np.sin(angles), weights=weights), np.average(np.cos(angles), weights=weights))
         open_end = True
-    else:
-        width = door.width
     axis = np.array((math.cos(axis_angle), math.sin(axis_angle)))
-    return Exit(centre, axis, float(width), reach, open_end)
+    return Exit(np.array(centre, dtype=float), axis, float(width), reach, open_end)
 
 
 def identify(local: LocalMap, pose: Pose, scan_angles: np.ndarray | None, scan_ranges: np.ndarray | None,
@@ -241,7 +266,7 @@ def identify(local: LocalMap, pose: Pose, scan_angles: np.ndarray | None, scan_r
             votes[k] = see_through(door, scan_angles, scan_ranges, pose, config)
     doors = track_doors(local.doors, openings, votes, time, config)
     best = best_door(doors, rejected, config.door_match_distance)
-    exit_ = find_exit(best, local.walls, config) if best is not None else None
+    exit_ = find_exit(best, local.walls, config, local.exit) if best is not None else None
     return LocalMap(local.walls, corners, doors, exit_)
 
 

@@ -23,6 +23,7 @@ from sim.world import World
 from emc.world_model import WorldModel
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
+TRACE_PERIOD = 1.0  # s between the samples of a trial's localisation trace
 EXIT_WON, EXIT_LOST, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -113,13 +114,16 @@ class Trial:
     model: WorldModel
     error: BaseException | None
     end_png: Path | None
+    localization_trace: list[list[float]]   # [[t, position error], ...] about once a second (hospital)
 
 
 def run_trial(challenge: str, world: World, seed: int, config: Config, requested: Sequence[int] = (),
               record: str | Path | None = None, out_dir: str | Path | None = None, realtime: bool = False,
-              verbose: bool = False) -> Trial:
+              verbose: bool = False, end_png: str | Path | None = None) -> Trial:
     """One simulated trial of an already checked world: the simulator as IO, the stack's
-    blocks, the loop. Writes the end-state PNG into out_dir when one is given."""
+    blocks, the loop. Writes the end-state PNG and the visit snapshots into out_dir when one
+    is given; `end_png`, when given, is where the end-state PNG goes instead (no snapshots:
+    a campaign keeps one picture a run)."""
     from emc import loop, stack, visualization
     from sim.simulator import Simulator  # the entry point chooses the IO
 
@@ -169,11 +173,12 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
         report["traceback"] = "".join(traceback.format_exception(result.error))
         if not report["message"]:
             report["message"] = f"the software failed: {type(result.error).__name__}: {result.error}"
-    end_png = None
-    if out_dir is not None:
+    if end_png is None and out_dir is not None:
         end_png = Path(out_dir) / f"{challenge}_end.png"
+    if end_png is not None:
+        end_png = Path(end_png)
         visualization.save_png(end_png, visualization.render(model, sim.truth(), bounds, config.viz, anchor))
-    return Trial(report, model, result.error, end_png)
+    return Trial(report, model, result.error, end_png, sim.localization.trace(TRACE_PERIOD))
 
 
 def save_snapshots(model: WorldModel, out_dir: Path, frame, first: int = 0) -> int:

@@ -76,10 +76,23 @@ class LocalizationError:
     """Errors of the robot's map-frame pose estimate against the truth, tick by tick."""
     position: list[float] = field(default_factory=list)
     heading: list[float] = field(default_factory=list)
+    time: list[float] = field(default_factory=list)   # simulated time of each
 
-    def add(self, estimate: tuple[float, float, float], truth: tuple[float, float, float]) -> None:
+    def add(self, estimate: tuple[float, float, float], truth: tuple[float, float, float], time: float) -> None:
         self.position.append(math.hypot(estimate[0] - truth[0], estimate[1] - truth[1]))
         self.heading.append(abs((estimate[2] - truth[2] + math.pi) % (2 * math.pi) - math.pi))
+        self.time.append(time)
+
+    def trace(self, period: float) -> list[list[float]]:
+        """[[t, position error], ...]: the error about every `period` seconds (the worst of
+        each period, so that a short peak is not sampled away), for plots."""
+        if not self.position:
+            return []
+        t, e = np.asarray(self.time), np.asarray(self.position)
+        bins = np.floor((t - t[0]) / period).astype(int)
+        starts = np.flatnonzero(np.r_[True, bins[1:] != bins[:-1]])
+        worst = np.maximum.reduceat(e, starts)
+        return [[round(float(a), 3), round(float(b), 5)] for a, b in zip(t[starts], worst)]
 
     def summary(self) -> dict:
         if not self.position:

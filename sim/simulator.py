@@ -225,7 +225,7 @@ class Simulator:
     def observe_estimate(self, estimate: Pose | None) -> None:
         """The robot's map-frame pose estimate this tick (None before its first fit)."""
         if estimate is not None and not self.ended:
-            self.localization.add(estimate.as_tuple(), self.true_pose().as_tuple())
+            self.localization.add(estimate.as_tuple(), self.true_pose().as_tuple(), self.time)
 
     def true_pose(self) -> Pose:
         x, y = self.robot_body.position

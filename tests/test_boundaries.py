@@ -6,9 +6,11 @@ import ast
 from pathlib import Path
 
 EMC = Path(__file__).resolve().parents[1] / "emc"
-# the entry points that choose the IO or read whole worlds: the runs, and the course-map tool
-# (`python -m emc.map`, whose worlds carry a scenario for the simulator: `--world` reads them)
-WIRING = {EMC / "app.py", *(EMC / "map" / name for name in ("__main__.py", "show.py", "world.py", "twin.py"))}
+# the entry points that choose the IO or read whole worlds: the runs, the course-map tool
+# (`python -m emc.map`, whose worlds carry a scenario for the simulator: `--world` reads them),
+# and the campaigns (`python -m emc.campaign`, which draws the worlds it runs)
+WIRING = {EMC / "app.py", *(EMC / "map" / name for name in ("__main__.py", "show.py", "world.py", "twin.py")),
+          EMC / "campaign" / "runs.py"}
 
 
 def _imported_roots(path: Path) -> set[str]:

@@ -11,7 +11,6 @@ rooms whose time / bound is 1.40-1.50 at both widths and with both lasers; 1.6 l
 from __future__ import annotations
 
 import copy
-import json
 import math
 
 import numpy as np
@@ -38,7 +37,7 @@ WITHIN = 1.6          # time / bound every run here must keep (measured 1.40-1.5
 def corridor_width(data: dict) -> float:
     """The distance between the two corridor walls (the generator writes them last) at their start."""
     pts = np.array([[p["x"], p["y"]] for p in data["points"]])
-    (a0, a1), (b0, b1) = data["walls"][-2], data["walls"][-1]
+    (a0, a1), (b0, _) = data["walls"][-2], data["walls"][-1]
     axis = (pts[a1] - pts[a0]) / np.linalg.norm(pts[a1] - pts[a0])
     gap = pts[b0] - pts[a0]
     return float(abs(gap[0] * axis[1] - gap[1] * axis[0]))

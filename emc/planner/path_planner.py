@@ -322,7 +322,10 @@ class PathPlanner:
         world.next_node = Pose(float(goal[0]), float(goal[1]), heading)
         world.destination = Pose(float(self._detour[-1][0]), float(self._detour[-1][1]), world.next_node.a)
         world.path = [Pose(float(p[0]), float(p[1]), world.next_node.a) for p in self._detour]
-        reached = len(self._detour) == 1 and np.hypot(*(goal - here)) < 0.1
+        # the last waypoint is reached once the drive says it has arrived (its own tolerance:
+        # a planner asking for less than the drive settles to would wait for ever)
+        reached = len(self._detour) == 1 and (np.hypot(*(goal - here)) < 0.1
+                                               or (world.drive_status == Status.STATE_DONE and not entered))
         if reached or (world.drive_status == Status.STATE_ERROR and not entered):
             self._detour = []
             world.planner_status = Status.STATE_DONE

@@ -33,7 +33,7 @@ from emc.replay import scan_stats
 from emc.replay.recording import RecordingError, load
 
 ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_RECORDING = ROOT.parent / "shared" / "reference" / "pico_real_scans_2019-05-07.npz"
+DEFAULT_RECORDING = ROOT / "maps" / "reference" / "pico_real_scans_2019-05-07.npz"
 MM = 1000.0
 
 

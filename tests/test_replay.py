@@ -1,7 +1,7 @@
 """Replay: recordings (the real PICO scans of 2019-05-07, and ROS 1 bags written here with
 rosbags' own writer) through the escape perceptor; bad input; the laser statistics.
 
-The real-scan tests skip when ../shared/reference/ is absent, the bag tests when rosbags
+The real scans are the repository's copy (maps/reference/); the bag tests skip when rosbags
 (the `replay` extra) is not installed.
 """
 from __future__ import annotations
@@ -19,7 +19,7 @@ from emc.replay import play, scan_stats
 from emc.replay.__main__ import EXIT_BAD_INPUT, EXIT_OK, main
 from emc.replay.recording import INSTALL_HINT, load
 
-REAL_SCANS = Path(__file__).resolve().parents[2] / "shared" / "reference" / "pico_real_scans_2019-05-07.npz"
+REAL_SCANS = Path(__file__).resolve().parents[1] / "maps" / "reference" / "pico_real_scans_2019-05-07.npz"
 CONFIG = load_config()
 # the real PICO's beam geometry (shared/reference/PICO.md)
 BEAMS, ANGLE_MIN, ANGLE_MAX = 1081, -2.356194496154785, 2.356194496154785
@@ -31,10 +31,6 @@ ODOM_START = (5.0, -3.0, 0.3)   # PICO's odometry is not zero at start-up
 STEP = 0.02              # m the robot drives forward per scan in the bag
 NOISE = 0.005            # m, Gaussian: about the real laser's
 
-
-def needs_real_scans() -> None:
-    if not REAL_SCANS.exists():
-        pytest.skip(f"{REAL_SCANS} not available")
 
 
 def room_ranges(x: float, y: float, a: float, rng: np.random.Generator) -> np.ndarray:
@@ -51,7 +47,6 @@ def room_ranges(x: float, y: float, a: float, rng: np.random.Generator) -> np.nd
 # ----------------------------------------------------------------------------------- npz
 @pytest.fixture(scope="module")
 def real_replay(tmp_path_factory):
-    needs_real_scans()
     out = tmp_path_factory.mktemp("replay")
     assert main([str(REAL_SCANS), "--out", str(out)]) == EXIT_OK
     return out
@@ -73,7 +68,6 @@ def test_the_real_scans_replay_into_a_png_and_a_video(real_replay):
 def test_the_same_walls_come_out_scan_after_scan_on_the_real_scans():
     """Measured on these scans: 6-9 walls per scan, median 7, 242 of 243 within ±1; the
     six walls of the room in view are merged into walls seen in every scan."""
-    needs_real_scans()
     recording = load(REAL_SCANS)
     counts = []
     for world in play(recording, CONFIG):

@@ -16,7 +16,7 @@ from emc.io import LaserData
 from emc.perceptor.scan import fit_walls, scan_to_points
 from sim.laser import cast
 
-REAL_SCANS = Path(__file__).resolve().parents[2] / "shared" / "reference" / "pico_real_scans_2019-05-07.npz"
+REAL_SCANS = Path(__file__).resolve().parents[1] / "maps" / "reference" / "pico_real_scans_2019-05-07.npz"
 CORNERS = np.array([(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (0.0, 4.0)])
 
 
@@ -266,8 +266,6 @@ def test_a_round_obstacle_is_not_one_straight_wall():
 
 @pytest.fixture(scope="module")
 def real_scans():
-    if not REAL_SCANS.exists():
-        pytest.skip(f"{REAL_SCANS} not available")
     d = np.load(REAL_SCANS)
     return [LaserData(float(d["range_min"]), float(d["range_max"]), float(d["angle_min"]),
                       float(d["angle_max"]), float(d["angle_increment"]), float(t), r)

@@ -22,7 +22,7 @@ from sim.scenario import LaserSpec, OdometrySpec
 from emc.map.world import load_any_world
 from sim.world import with_profile
 
-RECORDING = Path(__file__).resolve().parents[2] / "shared" / "reference" / "pico_real_scans_2019-05-07.npz"
+RECORDING = Path(__file__).resolve().parents[1] / "maps" / "reference" / "pico_real_scans_2019-05-07.npz"
 DT = 0.01            # the simulator's default physics sub-step
 CLEAN = {"noise": 0.0}
 BIG_ROOM = 10.0      # a 10 m room: the robot at its centre sees the x = 10 wall 5 m ahead

@@ -16,15 +16,13 @@ from sim.scenario import LaserSpec
 from sim.world import load_world, parse_world
 
 ROOT = Path(__file__).resolve().parents[1]
-FINALMAP = Path(__file__).resolve().parents[2] / "shared" / "reference" / "finalmap_2019.json"
+FINALMAP = Path(__file__).resolve().parents[1] / "maps" / "reference" / "finalmap_2019.json"
 HOSPITAL = ROOT / "maps" / "hospital_2019.json"
 ESCAPE = ROOT / "maps" / "escape_2019.json"
 SRC = "maps/x.json"
 
 
 def _finalmap() -> dict:
-    if not FINALMAP.exists():
-        pytest.skip(f"{FINALMAP} not present")
     return json.loads(FINALMAP.read_text())
 
 

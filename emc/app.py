@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from emc.config import Config, ConfigError, load_config
+from emc.run_log import RunLog
+from emc.video import check_video_path, open_video
 from emc.map.world import load_any_world
 from emc.global_map import WorldFileError, parse_map
 from sim.world import World
@@ -24,7 +26,14 @@ from emc.world_model import WorldModel
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 TRACE_PERIOD = 1.0  # s between the samples of a trial's localisation trace
+MAX_RECORD_SPEED = 1000.0  # --record-speed at most (a frame per 50 s of a run at 20 fps)
 EXIT_WON, EXIT_LOST, EXIT_BAD_INPUT = 0, 1, 2
+EPILOG = """exit status:
+  0  won
+  1  lost (a collision, the time limit, or the robot's software gave up or failed)
+  2  bad input: a broken world file, an unknown cabinet, a bad config key, a bad option; nothing was run"""
+# what a run writes into --out, removed before the next run there so runs never mix
+OUTPUT_PATTERNS = ("visit_*_cabinet_*.json", "visit_*_cabinet_*.png", "plots/*.png", "*_end.png", "*_report.json")
 
 
 class BadInput(Exception):
@@ -38,7 +47,8 @@ def default_world(name: str) -> Path:
 
 
 def build_parser(challenge: str, description: str) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog=f"python -m emc.{challenge}", description=description)
+    parser = argparse.ArgumentParser(prog=f"python -m emc.{challenge}", description=description, epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     if challenge == "hospital":
         parser.add_argument("cabinets", nargs="+", metavar="CABINET",
                             help="cabinet ids to visit, in order (their index in the map's `cabinets`)")
@@ -47,8 +57,15 @@ def build_parser(challenge: str, description: str) -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=_seed, default=0, help="random seed of the simulator (default 0)")
     parser.add_argument("--config", help="TOML file overriding any subset of emc/config.toml")
     parser.add_argument("--report", help="write the run report (JSON) here (default: OUT/<challenge>_report.json)")
-    parser.add_argument("--record", help="write a video of the run (MP4) here")
-    parser.add_argument("--out", default="out", help="output folder for the end-state PNG, snapshots and report (default: out)")
+    parser.add_argument("--record", help="write a video of the run here: .mp4 (H.264) or .gif (small, animated)")
+    parser.add_argument("--record-speed", type=_speed, default=1.0, metavar="K",
+                        help="the video plays K times faster than simulated time (default 1)")
+    parser.add_argument("--plots", action="store_true",
+                        help="write plots of the run into OUT/plots: localisation error, speed against the "
+                             "caps, distance to the nearest obstacle, with the run's events")
+    parser.add_argument("--out", default="out", help="output folder for the end-state PNG, snapshots, plots and "
+                                                     "report (default: out); an earlier run's files there are "
+                                                     "removed first")
     parser.add_argument("--realtime", action="store_true", help="pace the simulation to the wall clock")
     parser.add_argument("--profile", choices=("ideal", "pico"), default=None,
                         help="realism: ideal (the 2019 simulator) or pico (the real PICO's laser and odometry, "
@@ -66,6 +83,28 @@ def _seed(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"{value} is negative (a seed is 0 or more)")
     return value
+
+
+def _speed(text: str) -> float:
+    """--record-speed: a positive number, else argparse's exit 2."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 < value <= MAX_RECORD_SPEED:
+        raise argparse.ArgumentTypeError(f"{value} is not in (0, {MAX_RECORD_SPEED:g}]")
+    return value
+
+
+def clean_outputs(out_dir: Path) -> int:
+    """Remove an earlier run's files (OUTPUT_PATTERNS) from out_dir; how many were removed."""
+    removed = 0
+    for pattern in OUTPUT_PATTERNS:
+        for path in out_dir.glob(pattern):
+            if path.is_file():
+                path.unlink()
+                removed += 1
+    return removed
 
 
 def parse_cabinets(values: Sequence[str], world: World) -> list[int]:
@@ -115,15 +154,18 @@ class Trial:
     error: BaseException | None
     end_png: Path | None
     localization_trace: list[list[float]]   # [[t, position error], ...] about once a second (hospital)
+    video: str | None = None                # the video's codec, when one was recorded
 
 
 def run_trial(challenge: str, world: World, seed: int, config: Config, requested: Sequence[int] = (),
               record: str | Path | None = None, out_dir: str | Path | None = None, realtime: bool = False,
-              verbose: bool = False, end_png: str | Path | None = None) -> Trial:
+              verbose: bool = False, end_png: str | Path | None = None, record_speed: float = 1.0,
+              log: RunLog | None = None) -> Trial:
     """One simulated trial of an already checked world: the simulator as IO, the stack's
     blocks, the loop. Writes the end-state PNG and the visit snapshots into out_dir when one
     is given; `end_png`, when given, is where the end-state PNG goes instead (no snapshots:
-    a campaign keeps one picture a run)."""
+    a campaign keeps one picture a run). `record_speed` K: the video plays K times faster than
+    simulated time. `log`, when given, is filled tick by tick (the plots of `--plots`)."""
     from emc import loop, stack, visualization
     from sim.simulator import Simulator  # the entry point chooses the IO
 
@@ -140,15 +182,21 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
     recorder = None
     if record:
         size = visualization.frame_size(bounds, config.viz)
-        recorder = visualization.Recorder(record, size, config.viz.record_fps)
+        recorder = open_video(record, size, config.viz.record_fps)
+    if log is not None:
+        log.caps = (sim.settings.max_vx, sim.settings.max_vy, sim.settings.max_va)
     progress = Progress(verbose)
-    frame_period = 1.0 / config.viz.record_fps
+    frame_period = record_speed / config.viz.record_fps   # simulated seconds between two frames
     next_frame = [0.0]
     saved = [0]  # snapshots written so far: numbers their files, so two never share a name
 
     def on_tick(world_model: WorldModel) -> None:
         sim.observe_estimate(world_model.map_pose)
         progress.update(world_model)
+        if log is not None:
+            error = sim.localization.position[-1] if world_model.map_pose is not None and sim.localization.position \
+                else None
+            log.observe(world_model, sim.truth, sim.velocity, error)
         if world_model.snapshots:
             if out_dir is not None:
                 saved[0] += save_snapshots(world_model, Path(out_dir), visualization.render(
@@ -166,6 +214,8 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
         sim.abort()  # the software stopped (gave up or failed) before the simulator judged the run
     if recorder is not None:
         recorder.close()
+    if log is not None:
+        log.end(sim.time, sim.reason or "stopped")
     report = _ordered({"challenge": challenge, "world": str(world.path), "seed": seed,
                        **sim.result(), "wall_time_s": round(wall, 3), "ticks": result.ticks,
                        "message": model.message, "tick_ms": loop.tick_summary(result.tick_ms)})
@@ -178,7 +228,8 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
     if end_png is not None:
         end_png = Path(end_png)
         visualization.save_png(end_png, visualization.render(model, sim.truth(), bounds, config.viz, anchor))
-    return Trial(report, model, result.error, end_png, sim.localization.trace(TRACE_PERIOD))
+    return Trial(report, model, result.error, end_png, sim.localization.trace(TRACE_PERIOD),
+                 recorder.codec if recorder is not None else None)
 
 
 def save_snapshots(model: WorldModel, out_dir: Path, frame, first: int = 0) -> int:
@@ -188,9 +239,10 @@ def save_snapshots(model: WorldModel, out_dir: Path, frame, first: int = 0) -> i
     many were written."""
     from emc import visualization
     for n, snap in enumerate(model.snapshots, start=first):
-        stem = out_dir / f"visit_{n + 1:02d}_cabinet_{snap['cabinet']}_t{snap['time']:.2f}"
-        stem.with_suffix(".json").write_text(json.dumps(snap) + "\n")
-        visualization.save_png(stem.with_suffix(".png"), frame[:, : frame.shape[1] // 2])
+        # the time's decimals are part of the name: add the suffix, never replace one
+        stem = f"visit_{n + 1:02d}_cabinet_{snap['cabinet']}_t{snap['time']:.2f}"
+        (out_dir / f"{stem}.json").write_text(json.dumps(snap) + "\n")
+        visualization.save_png(out_dir / f"{stem}.png", frame[:, : frame.shape[1] // 2])
     return len(model.snapshots)
 
 
@@ -201,16 +253,30 @@ def run(challenge: str, args: argparse.Namespace) -> int:
         world = load_any_world(args.world, challenge, profile=args.profile)
         requested = parse_cabinets(args.cabinets, world) if challenge == "hospital" else []
         out_dir = Path(args.out)
-        out_dir.mkdir(parents=True, exist_ok=True)
         for name, path in (("--report", args.report), ("--record", args.record)):
             if path and not Path(path).resolve().parent.is_dir():
                 raise BadInput(f"{name} {path}: folder {Path(path).resolve().parent} does not exist")
+        if args.record:
+            try:
+                check_video_path(args.record)
+            except ValueError as exc:
+                raise BadInput(str(exc)) from None
+        out_dir.mkdir(parents=True, exist_ok=True)
+        clean_outputs(out_dir)
     except (ConfigError, WorldFileError, BadInput, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
+    log = RunLog() if args.plots else None
     trial = run_trial(challenge, world, args.seed, config, requested, record=args.record, out_dir=out_dir,
-                      realtime=args.realtime, verbose=not args.quiet)
+                      realtime=args.realtime, verbose=not args.quiet, record_speed=args.record_speed, log=log)
+    plots: list[Path] = []
+    if log is not None:
+        try:
+            from emc.run_plots import write_run_plots
+            plots = write_run_plots(log, out_dir / "plots", challenge)
+        except RuntimeError as exc:   # matplotlib is an optional extra
+            print(f"error: no plots: {exc}", file=sys.stderr)
     report = dict(trial.report, world=str(args.world))
     report_path = Path(args.report) if args.report else out_dir / f"{challenge}_report.json"
     report_path.write_text(json.dumps(report, indent=2) + "\n")
@@ -219,6 +285,10 @@ def run(challenge: str, args: argparse.Namespace) -> int:
         traceback.print_exception(trial.error, file=sys.stderr)
     if not args.quiet:
         print_summary(report, trial.model, trial.end_png, report_path)
+        if trial.video is not None:
+            print(f"  video {args.record} ({trial.video})")
+        if plots:
+            print(f"  plots {', '.join(str(p) for p in plots)}")
     return EXIT_WON if report["success"] else EXIT_LOST
 
 

@@ -52,6 +52,12 @@ class GroundTruth:
     finish_line: np.ndarray | None
 
 
+def _line_start() -> str:
+    """What starts a line of the run's log on stderr: on a terminal, a return and a clear (a
+    progress line may stand there, rewritten in place); elsewhere nothing (no blank lines)."""
+    return "\r\033[K" if sys.stderr.isatty() else ""
+
+
 def _polygon_edges(vertices: np.ndarray) -> np.ndarray:
     return np.stack((vertices, np.roll(vertices, -1, axis=0)), axis=1)
 
@@ -195,7 +201,7 @@ class Simulator:
     def speak(self, text: str) -> None:
         self.spoken.append({"t": round(self.time, 3), "text": text})
         if self.verbose:
-            print(f"\n[{self.time:7.2f} s] PICO says: {text}", file=sys.stderr)
+            print(f"{_line_start()}[{self.time:7.2f} s] PICO says: {text}", file=sys.stderr)
         if self.ended:
             return
         x, y = self.robot_body.position
@@ -216,7 +222,7 @@ class Simulator:
         self.door_requests += [{"t": t, "door": d} for d in opened] or [{"t": t, "door": None}]
         if self.verbose:
             what = f"door {', '.join(map(str, opened))} opens" if opened else "no door in front"
-            print(f"\n[{self.time:7.2f} s] PICO asks for a door: {what}", file=sys.stderr)
+            print(f"{_line_start()}[{self.time:7.2f} s] PICO asks for a door: {what}", file=sys.stderr)
 
     def ok(self) -> bool:
         return not self.ended

@@ -20,7 +20,8 @@ from emc.config import Config, ConfigError, load_config
 from emc.replay import play
 from emc.replay.draw import ReplayFrames, view_bounds
 from emc.replay.recording import LASER_TOPICS, ODOM_TOPICS, Recording, RecordingError, load
-from emc.visualization import Recorder, save_png
+from emc.video import open_video
+from emc.visualization import save_png
 from emc.world_model import WorldModel
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
@@ -55,7 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         stem = Path(args.recording).stem
         frames = ReplayFrames(view_bounds(recording), config.viz, config.merge, Path(args.recording).name)
         video_path, png_path = out / f"{stem}_replay.mp4", out / f"{stem}_last.png"
-        recorder = Recorder(video_path, frames.size, video_fps(recording, config))
+        recorder = open_video(video_path, frames.size, video_fps(recording, config))
     except (RecordingError, ConfigError, OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

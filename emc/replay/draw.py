@@ -7,7 +7,7 @@ red, the local map's walls in green, corners as dots by kind, openings yellow wh
 through and orange while possible, the exit's axis in magenta, the proximity region in
 orange), and replaces the header, whose planner and drive lines mean nothing here.
 
-The view is fixed for the whole video (a Recorder needs the frame size up front): it
+The view is fixed for the whole video (a video writer needs the frame size up front): it
 holds every scan point within MAX_VIEW_RANGE of the robot, placed with the odometry as
 the perceptor places it, and the frame is kept under MAX_FRAME_PX.
 """
@@ -70,7 +70,7 @@ class ReplayFrames:
 
     @property
     def size(self) -> tuple[int, int]:
-        """(width, height), as a Recorder takes it."""
+        """(width, height), as a video writer takes it."""
         return self.canvas.width, self.canvas.height
 
     def draw(self, world: WorldModel, scan_index: int, scans: int) -> np.ndarray:

@@ -82,6 +82,7 @@ class WorldModel:
     fit_score: float | None = None
     fit_time: float | None = None             # when the first fit on the global map succeeded
     scan_age: float = 0.0                     # s from the last scan's moment to world.pose's (latency, dropouts)
+    scan_stale: bool = False                  # scan_age beyond perceptor.max_scan_age: the points are not steered by
     tracking_lost: bool = False               # alignment failed while the robot moved on: fit again
     relocate_area: np.ndarray | None = None   # where to fit again (map frame polygon round the last estimate)
     relocations: int = 0                      # times tracking was lost and the robot fitted again

@@ -10,7 +10,7 @@ from emc.config import load_config
 from emc.drive import potential_field as pf
 from emc.drive.drive_controller import DriveController
 from emc.geometry import Pose
-from emc.world_model import Mode, Status, WorldModel
+from emc.world_model import ZERO_TWIST, Mode, Status, WorldModel
 
 CONFIG = load_config()
 
@@ -118,3 +118,19 @@ def test_a_target_on_the_other_diagonal_is_the_same_target_for_the_blocked_check
     assert _same_target(here, Pose(1.0, 2.0, 0.3 - math.pi / 2 + 0.1))
     assert not _same_target(here, Pose(1.0, 2.0, 0.3 + 0.7))            # turned on: scanning on the spot
     assert not _same_target(here, Pose(1.6, 2.0, 0.3))                  # moved on
+
+
+def test_stale_scans_stop_the_drive_and_do_not_count_as_no_progress():
+    config = load_config()
+    drive = DriveController(config.drive, config.robot)
+    target = Pose(2.0, 0.0, 0.0)
+    w = WorldModel(drive_mode=Mode.MODE_EXECUTE, next_node=target, destination=target, pose=Pose())
+    w.proximity = np.empty((0, 2))
+    w.scan_stale = True
+    for k in range(int(config.drive.blocked_time / 0.05) + 20):   # standing longer than blocked_time
+        w.time = k * 0.05
+        drive.step(w)
+        assert w.command == ZERO_TWIST and w.drive_status == Status.STATE_BUSY
+    w.scan_stale = False
+    drive.step(w)
+    assert w.drive_status == Status.STATE_BUSY and w.command.vx > 0.0

@@ -56,3 +56,22 @@ def test_the_run_is_won_through_the_fault(name):
     assert r["collisions"] == 0 and r["visited"] == ORDER
     assert r["max_standstill_s"] < STANDSTILL_LIMIT
     assert r["localization"]["max_pos_err_m"] <= 0.08
+
+
+def test_during_a_dropout_the_robot_stands_once_its_points_are_too_old():
+    from emc.run_log import RunLog
+    data = copy.deepcopy(json.loads(HOSPITAL.read_text()))
+    t0, t1 = 12.0, 13.0
+    data["scenario"]["faults"] = {"laser_dropout": [[t0, t1]]}
+    log = RunLog()
+    config = load_config()
+    trial = run_trial("hospital", parse_world(data, str(HOSPITAL), "hospital"), 0, config, ORDER, log=log)
+    assert trial.report["success"]
+    t = [time for time in log.time]
+    speed = [math.hypot(v[0], v[1]) for v in log.true_speed]
+    stale = config.perceptor.max_scan_age
+    before = [s for time, s in zip(t, speed) if t0 - 1.0 <= time < t0]
+    # standing from the moment the last scan is too old (and the base has braked) to the next scan
+    standing = [s for time, s in zip(t, speed) if t0 + stale + 0.5 <= time < t1]
+    assert max(before) > 0.3                                   # it was driving when the scans stopped
+    assert standing and max(standing) < 0.02

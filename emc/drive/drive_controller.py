@@ -4,7 +4,8 @@ Modes: MODE_EXECUTE drives to `world.next_node` (a pose in the frame the robot k
 itself in: the map once fitted, else the zero frame); MODE_IDLE and MODE_DISABLE stop.
 Status: STATE_DONE on arrival (0.1 m, 0.1 rad), STATE_BUSY on the way, STATE_ERROR when
 blocked (no progress for a while, or the target inside an obstacle) so that the planner
-and the task manager can react.
+and the task manager can react; STATE_BUSY, standing, while the scans are stale (world.scan_stale:
+no scan for longer than perceptor.max_scan_age, a laser dropout).
 
 The laser sees only ahead: where the heading asked for would leave the way to the target in
 the blind sector, the robot holds the nearest heading that sees it (well inside the field of
@@ -45,6 +46,14 @@ class DriveController:
         if world.drive_mode not in (Mode.MODE_EXECUTE, Mode.DC_MODE_SQUEEZE) or world.next_node is None:
             world.command = ZERO_TWIST
             world.drive_status = Status.STATE_DONE
+            self._target = None
+            return
+        if world.scan_stale:
+            # no scan for a while (a dropout): the points carried along by odometry are too old
+            # to steer by. Stand and wait; the wait is no lack of progress (the blocked clock
+            # starts afresh when scans come back)
+            world.command = ZERO_TWIST
+            world.drive_status = Status.STATE_BUSY
             self._target = None
             return
         pose = world.map_pose if world.map_pose is not None else world.pose

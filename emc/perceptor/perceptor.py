@@ -109,6 +109,7 @@ class Perceptor:
             status = Status.STATE_DONE if world.map_from_zero is not None else Status.STATE_BUSY
         if world.laser is not None and self._pose_time is not None:
             world.scan_age = max(self._pose_time - world.laser.timestamp, 0.0)
+            world.scan_stale = world.scan_age > self.config.perceptor.max_scan_age
         world.perceptor_status = status
 
     # ------------------------------------------------------------------ time

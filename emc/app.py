@@ -179,6 +179,7 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
 
     bounds = visualization_bounds(world)
     anchor = world.scenario.start  # draw the robot's own frame where it truly started
+    trails = visualization.Trails(config.viz)  # both trails and the fit history, for the pictures
     recorder = None
     if record:
         size = visualization.frame_size(bounds, config.viz)
@@ -192,6 +193,7 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
 
     def on_tick(world_model: WorldModel) -> None:
         sim.observe_estimate(world_model.map_pose)
+        trails.record(world_model, sim.true_pose())
         progress.update(world_model)
         if log is not None:
             error = sim.localization.position[-1] if world_model.map_pose is not None and sim.localization.position \
@@ -199,11 +201,11 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
             log.observe(world_model, sim.truth, sim.velocity, error)
         if world_model.snapshots:
             if out_dir is not None:
-                saved[0] += save_snapshots(world_model, Path(out_dir), visualization.render(
-                    world_model, None, bounds, config.viz, anchor), first=saved[0])
+                saved[0] += save_snapshots(world_model, Path(out_dir), visualization.render_model(
+                    world_model, bounds, config.viz, anchor, trails)[0], first=saved[0])
             world_model.snapshots.clear()
         if recorder is not None and world_model.time >= next_frame[0] - 1e-9:
-            recorder.write(visualization.render(world_model, sim.truth(), bounds, config.viz, anchor))
+            recorder.write(visualization.render(world_model, sim.truth(), bounds, config.viz, anchor, trails))
             next_frame[0] += frame_period
 
     started = time.perf_counter()
@@ -227,14 +229,15 @@ def run_trial(challenge: str, world: World, seed: int, config: Config, requested
         end_png = Path(out_dir) / f"{challenge}_end.png"
     if end_png is not None:
         end_png = Path(end_png)
-        visualization.save_png(end_png, visualization.render(model, sim.truth(), bounds, config.viz, anchor))
+        visualization.save_png(end_png, visualization.render(model, sim.truth(), bounds, config.viz, anchor, trails))
     return Trial(report, model, result.error, end_png, sim.localization.trace(TRACE_PERIOD),
                  recorder.codec if recorder is not None else None)
 
 
-def save_snapshots(model: WorldModel, out_dir: Path, frame, first: int = 0) -> int:
+def save_snapshots(model: WorldModel, out_dir: Path, panel, first: int = 0) -> int:
     """The proof of each cabinet visit: the scan and the pose estimate as JSON, and a PNG
-    of the local map on the global map as the robot saw it at that moment. Files are
+    of the local map on the global map as the robot saw it at that moment (`panel`: the
+    world model's panel, `visualization.render_model`). Files are
     numbered from `first` in the run's order, so no two visits share a name. Returns how
     many were written."""
     from emc import visualization
@@ -242,7 +245,7 @@ def save_snapshots(model: WorldModel, out_dir: Path, frame, first: int = 0) -> i
         # the time's decimals are part of the name: add the suffix, never replace one
         stem = f"visit_{n + 1:02d}_cabinet_{snap['cabinet']}_t{snap['time']:.2f}"
         (out_dir / f"{stem}.json").write_text(json.dumps(snap) + "\n")
-        visualization.save_png(out_dir / f"{stem}.png", frame[:, : frame.shape[1] // 2])
+        visualization.save_png(out_dir / f"{stem}.png", panel)
     return len(model.snapshots)
 
 

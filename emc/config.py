@@ -249,11 +249,84 @@ class HospitalConfig:
     visit_heading: float = rng(0.0, PI, lo_open=True)
 
 
+def colour() -> Any:
+    """A colour key: 0xRRGGBB in config.toml (marked, so drawing code can list the colour keys)."""
+    return field(metadata={"range": Range(0, 0xFFFFFF), "colour": True})
+
+
 @dataclass(frozen=True)
 class VizConfig:
     pixels_per_metre: int = rng(1, 500)              # a 20 m map at 500 px/m is a 10000 px frame
     margin_px: int = rng(0, 200)                     # replays keep frames under 1280 px with both margins
     record_fps: float = rng(1.0, 240.0)
+    max_width_px: int = rng(200, 10000)
+    max_height_px: int = rng(200, 10000)
+    min_panel_px: int = rng(100, 5000)
+    text_px_per_kpx: float = rng(1.0, 100.0)
+    min_text_px: int = rng(6, 100)
+    max_text_px: int = rng(6, 100)                   # >= min_text_px
+    line_spacing: float = rng(1.0, 5.0)
+    legend_swatch: float = rng(0.5, 10.0)
+    thin_px: int = rng(1, 20)
+    line_px: int = rng(1, 20)
+    thick_px: int = rng(1, 20)
+    bar_px: int = rng(1, 40)
+    dot_px: int = rng(1, 20)
+    marker_m: float = rng(0.0, 1.0, lo_open=True)
+    heading_m: float = rng(0.0, 5.0, lo_open=True)
+    dash_m: float = rng(0.0, 1.0, lo_open=True)
+    trail_step_m: float = rng(0.0, 1.0)              # 0: a point every tick
+    fit_step_m: float = rng(0.0, 1.0)
+    fit_step_rad: float = rng(0.0, 1.0)
+    scale_bar_share: float = rng(0.0, 1.0, lo_open=True)
+    recent_wall_s: float = rng(0.0, 1e6)
+    model_background: int = colour()
+    model_text: int = colour()
+    model_map_wall: int = colour()
+    model_doorway: int = colour()
+    model_cabinet: int = colour()
+    model_cabinet_front: int = colour()
+    model_visit_square: int = colour()
+    model_start_area: int = colour()
+    model_roadmap_link: int = colour()
+    model_roadmap_node: int = colour()
+    model_broken_link: int = colour()
+    model_local_wall: int = colour()
+    model_old_wall: int = colour()
+    model_corner_convex: int = colour()
+    model_corner_concave: int = colour()
+    model_corner_loose: int = colour()
+    model_laser: int = colour()
+    model_door_open: int = colour()
+    model_door_possible: int = colour()
+    model_door_rejected: int = colour()
+    model_exit: int = colour()
+    model_proximity: int = colour()
+    model_free: int = colour()
+    model_blocked: int = colour()
+    model_path: int = colour()
+    model_next_node: int = colour()
+    model_destination: int = colour()
+    model_robot: int = colour()
+    model_trail: int = colour()
+    truth_background: int = colour()
+    truth_text: int = colour()
+    truth_wall: int = colour()
+    truth_handed_map: int = colour()
+    truth_cabinet: int = colour()
+    truth_cabinet_front: int = colour()
+    truth_box: int = colour()
+    truth_box_edge: int = colour()
+    truth_person: int = colour()
+    truth_door_shut: int = colour()
+    truth_door_request: int = colour()
+    truth_start_area: int = colour()
+    truth_finish: int = colour()
+    truth_laser: int = colour()
+    truth_robot: int = colour()
+    truth_heading: int = colour()
+    truth_trail: int = colour()
+    divider: int = colour()
 
 
 @dataclass(frozen=True)
@@ -295,6 +368,7 @@ _CROSS_CHECKS: tuple[tuple[str, str, str, str], ...] = (
     ("features", "max_door_width", "min_door_width", ">="),
     ("roadmap", "gap_max_width", "gap_min_width", ">="),
     ("roadmap", "door_clearance", "clearance", "<="),
+    ("viz", "max_text_px", "min_text_px", ">="),
     ("localize", "reject_tight", "reject_distance", "<="),
     ("localize", "verify_jump", "max_jump", "<="),
     ("localize", "verify_jump_angle", "max_jump_angle", "<="),

@@ -109,6 +109,10 @@ class Doors:
             return np.zeros((0, 2, 2))
         return np.stack([self._segments[d] for d in sorted(self._segments)])
 
+    def blocking(self) -> list[int]:
+        """The doors that block now, in door order: `segments()` row by row."""
+        return sorted(self._segments)
+
     def _remove(self, door: int) -> None:
         shape = self._shapes.pop(door, None)
         if shape is not None:

@@ -50,6 +50,16 @@ class GroundTruth:
     people: np.ndarray         # (P, 3) x, y, radius
     scan_points: np.ndarray    # (K, 2) world points of the last scan's valid beams
     finish_line: np.ndarray | None
+    # the same world by kind, for drawing each its own way (emc.viz.truth_panel)
+    walls: np.ndarray                  # (W, 2, 2) the world's wall faces
+    cabinets: tuple[np.ndarray, ...]   # each (k, 2) polygon; its first edge is the front
+    cabinet_fronts: np.ndarray         # (C, 2, 2)
+    visit_squares: np.ndarray          # (C, 4, 2) where the robot stands to visit each
+    start_area: np.ndarray | None      # (k, 2) polygon
+    start_footprint: np.ndarray        # (k, 2) world: the robot where it started
+    objects: tuple[np.ndarray, ...]    # boxes standing now: the scenario's objects and the fault blocks up
+    shut_doors: np.ndarray             # (K, 2, 2) what blocks now of each door shut (or still sliding open)
+    request_doors_shut: np.ndarray     # (K,) bool: that door is a request door (else shut for good)
 
 
 def _line_start() -> str:
@@ -108,6 +118,13 @@ class Simulator:
         self._block_shapes: dict[int, pymunk.Poly] = {}
         self._segments_dirty = True
         self._segments = self._fixed_segments
+        # what stays of the world, by kind, handed with every truth() (the same arrays: drawing caches on them)
+        cabinets = tuple(gmap.cabinet_polygon(i) for i in range(len(gmap.cabinets)))
+        self._truth_layout = (gmap.wall_segments(), cabinets,
+                              np.array([gmap.cabinet_front(i) for i in range(len(cabinets))]).reshape(-1, 2, 2),
+                              np.array([gmap.cabinet_visit_square(i) for i in range(len(cabinets))]).reshape(-1, 4, 2),
+                              gmap.start_area, sc.start.transform_points(np.asarray(sc.footprint, dtype=float)))
+        self._objects = tuple(np.asarray(p, dtype=float) for p in sc.objects)
 
         # the robot
         self.robot_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
@@ -241,8 +258,13 @@ class Simulator:
         return self.true_pose().transform_points(self.footprint)
 
     def truth(self) -> GroundTruth:
+        doors = self.doors.blocking()
+        blocks = tuple(self.scenario.faults.block[i].polygon for i in sorted(self._block_shapes))
         return GroundTruth(self.time, self.true_pose(), self.footprint_world(), self._laser_segments().copy(),
-                           self._people(), self._last_scan_world, self.scenario.finish_line)
+                           self._people(), self._last_scan_world, self.scenario.finish_line,
+                           *self._truth_layout, objects=self._objects + blocks,
+                           shut_doors=self.doors.segments(),
+                           request_doors_shut=np.array([d in self.doors.request_doors for d in doors], dtype=bool))
 
     def result(self) -> dict:
         """The judged part of the run report."""

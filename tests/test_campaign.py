@@ -161,6 +161,16 @@ def test_the_command_writes_the_report_and_says_how_many_won(tmp_path, capsys):
     for name in ("summary.md", "index.html"):
         assert (out / name).is_file()
     assert "escape-00001" in (out / "index.html").read_text()
+    # an interrupted campaign's report is made again from its runs alone
+    (out / "summary.md").unlink()
+    (out / "index.html").unlink()
+    assert main(["--report-only", "--out", str(out)]) == code
+    assert (out / "summary.md").is_file() and "escape-00001" in (out / "index.html").read_text()
+
+
+def test_report_only_without_runs_is_exit_2(tmp_path, capsys):
+    assert main(["--report-only", "--out", str(tmp_path)]) == EXIT_BAD_INPUT
+    assert "holds no run reports" in capsys.readouterr().err
 
 
 def test_a_lost_run_is_filmed_with_record_failures(tmp_path):

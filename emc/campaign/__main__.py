@@ -50,6 +50,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--record-failures", action="store_true", help="film every lost run again as OUT/runs/<run>.mp4")
     p.add_argument("--config", help="robot config override (TOML), as for the entry points")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--report-only", action="store_true",
+                   help="run nothing: write summary.md, the plots and index.html from the reports in --out "
+                        "(an interrupted campaign's, say)")
     return p
 
 
@@ -189,14 +192,24 @@ def write_report(records: list[dict], out: Path, command: str) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     args = parser().parse_args(argv)
+    out = Path(args.out)
+    if args.report_only:
+        records = [r for _, r in sorted(load_records(out).items())]
+        if not records:
+            print(f"campaign: --report-only: {out / RUNS_DIR} holds no run reports", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        return _report_and_verdict(records, out, argv)
     try:
         specs = check(args)
     except ValueError as exc:
         print(f"campaign: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    out = Path(args.out)
     records = run_campaign(specs, out, args.workers, args.scheduler, args.resume, args.record_failures,
                            progress=not args.no_progress)
+    return _report_and_verdict(records, out, argv)
+
+
+def _report_and_verdict(records: list[dict], out: Path, argv: list[str]) -> int:
     command = "python -m emc.campaign " + " ".join(shlex.quote(a) for a in argv)
     write_report(records, out, command)
     won = sum(1 for r in records if r.get("success"))

@@ -3,9 +3,9 @@
 There is no ground truth in a recording, so the simulator's two-panel `render` would
 leave half of every frame empty; this draws the left panel alone, with the project's
 own `Canvas` and `draw_world_model` (scan points and the walls fitted to this scan in
-red, the local map's walls in green, corners as dots by kind, openings yellow when seen
-through and orange while possible, the exit's axis in magenta, the proximity region in
-orange), and replaces the header, whose planner and drive lines mean nothing here.
+red, the local map's walls in green, corners as dots by kind, openings aquamarine when seen
+through and amber while possible, the exit's axis in magenta, the proximity region in
+pink: the [viz] colours), and replaces the header, whose planner and drive lines mean nothing here.
 
 The view is fixed for the whole video (a video writer needs the frame size up front): it
 holds every scan point within MAX_VIEW_RANGE of the robot, placed with the odometry as

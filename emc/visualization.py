@@ -24,7 +24,7 @@ from emc.viz.trails import Trails
 from emc.viz.truth_panel import TruthLike, draw_truth
 from emc.world_model import WorldModel
 
-__all__ = ["Bounds", "Canvas", "FONT", "HEADER_PX", "Mark", "Recorder", "Trails", "TruthLike", "compose",
+__all__ = ["Bounds", "Canvas", "FONT", "HEADER_PX", "Mark", "Trails", "TruthLike", "compose",
            "draw_truth", "draw_world_model", "frame_size", "render", "render_model", "save_png"]
 
 # The fixed BGR palette of drawings outside the two panels (emc.map.show's world picture); the
@@ -38,7 +38,7 @@ PERSON, FINISH = (30, 110, 230), (0, 160, 0)
 
 
 def frame_size(bounds: Bounds, config: VizConfig) -> tuple[int, int]:
-    """(width, height) of `render`'s frames, for opening a Recorder before the first frame."""
+    """(width, height) of `render`'s frames, for opening a video (emc/video.py) before the first frame."""
     return layout(bounds, config).frame_size
 
 
@@ -47,40 +47,6 @@ def render(world: WorldModel, truth: TruthLike | None, bounds: Bounds, config: V
     """One BGR frame: the world model and the ground truth (None: "not available"), same scale;
     anchor: where the robot's zero frame is drawn before its first fit; trails: both trails."""
     return compose(world, truth, bounds, config, anchor, trails)[0]
-
-
-class Recorder:
-    """An .mp4 video, one frame per call; frame_size is (width, height) as cv2 has it."""
-
-    def __init__(self, path: str | Path, frame_size: tuple[int, int], fps: float):
-        self.path = str(path)
-        self.frame_size = (int(frame_size[0]), int(frame_size[1]))
-        if not Path(self.path).parent.is_dir():
-            raise ValueError(f"cannot record to {self.path}: directory {Path(self.path).parent} does not exist")
-        self._writer = cv2.VideoWriter(self.path, cv2.VideoWriter_fourcc(*"mp4v"), float(fps), self.frame_size)
-        if not self._writer.isOpened():
-            raise ValueError(f"cannot open a video writer for {self.path} "
-                             f"(size {self.frame_size}, fps {fps})")
-        self.frames = 0
-
-    def write(self, frame: np.ndarray) -> None:
-        # cv2.VideoWriter silently drops frames of the wrong size; fail loudly instead
-        if frame.shape != (self.frame_size[1], self.frame_size[0], 3) or frame.dtype != np.uint8:
-            raise ValueError(f"{self.path}: frame {frame.shape} {frame.dtype} does not match "
-                             f"the video's {self.frame_size[0]}x{self.frame_size[1]} BGR uint8")
-        self._writer.write(frame)
-        self.frames += 1
-
-    def close(self) -> None:
-        if self._writer is not None:
-            self._writer.release()
-            self._writer = None
-
-    def __enter__(self) -> "Recorder":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 def save_png(path: str | Path, frame: np.ndarray) -> None:

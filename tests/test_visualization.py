@@ -15,7 +15,8 @@ from emc.config import load_config
 from emc.geometry import Pose
 from emc.global_map import parse_map
 from emc.io import LaserData
-from emc.visualization import Canvas, Recorder, Trails, compose, frame_size, render, render_model, save_png
+from emc.video import Mp4vWriter, open_video
+from emc.visualization import Canvas, Trails, compose, frame_size, render, render_model, save_png
 from emc.viz.frame import layout
 from emc.viz.model_panel import MODEL_LEGEND
 from emc.viz.style import bgr
@@ -398,16 +399,20 @@ def test_the_layout_follows_the_maps_aspect():
 
 # ------------------------------------------------------------------------- files
 
-def test_recorder_writes_a_readable_video(tmp_path):
+@pytest.mark.parametrize("writer", ["h264", "mp4v"])
+def test_a_video_of_the_frames_reads_back_frame_for_frame(tmp_path, writer):
     path = tmp_path / "run.mp4"
     size = frame_size(BOUNDS, CONFIG)
-    with Recorder(path, size, CONFIG.record_fps) as rec:
+    if writer == "h264":
+        pytest.importorskip("av")
+        video = open_video(path, size, CONFIG.record_fps)
+    else:   # the fallback without PyAV
+        video = Mp4vWriter(path, size, CONFIG.record_fps)
+    with video as rec:
         for k in range(5):
             rec.write(render(_world(time=k * 0.05), _truth(Pose(1.0 + 0.1 * k, 2.0, 0.0)), BOUNDS, CONFIG))
-    assert path.stat().st_size > 0
     cap = cv2.VideoCapture(str(path))
     try:
-        assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 5
         frames = []
         while True:
             ok, f = cap.read()
@@ -417,22 +422,20 @@ def test_recorder_writes_a_readable_video(tmp_path):
     finally:
         cap.release()
     assert len(frames) == 5
-    assert all((f.shape[1], f.shape[0]) == size for f in frames)
+    even = (size[0] - size[0] % 2, size[1] - size[1] % 2) if writer == "h264" else size   # yuv420p
+    assert all((f.shape[1], f.shape[0]) == even for f in frames)
 
 
-def test_recorder_rejects_a_wrong_frame_size(tmp_path):
-    rec = Recorder(tmp_path / "x.mp4", (64, 48), 10.0)
-    try:
+def test_a_video_rejects_a_wrong_frame_size(tmp_path):
+    with open_video(tmp_path / "x.mp4", (64, 48), 10.0) as rec:
         with pytest.raises(ValueError, match="does not match"):
             rec.write(np.zeros((48, 66, 3), np.uint8))
-    finally:
-        rec.close()
 
 
-def test_recorder_on_a_missing_directory_names_the_path(tmp_path):
+def test_a_video_on_a_missing_directory_names_the_path(tmp_path):
     path = tmp_path / "nowhere" / "run.mp4"
     with pytest.raises(ValueError, match="nowhere"):
-        Recorder(path, (64, 48), 10.0)
+        open_video(path, (64, 48), 10.0)
 
 
 def test_save_png_round_trips(tmp_path):

@@ -12,8 +12,9 @@
 A doorway is shut, or a box placed, only where every requested cabinet's visit square stays
 reachable (request doors count open: the robot may ask for them) for the contract's 0.1 m disc
 and, when the world allows it, the generator's 0.25 m one (sim/fault_gen.py `unreachable`), and
-a box keeps fault_gen's STOP_CLEAR from the start and every visit square. `describe` of the
-returned draw says what was drawn, for the campaign's reports. Deterministic in (world, seed).
+a box keeps fault_gen's STOP_CLEAR from the start and every visit square. Each function also
+returns what it drew (a dict: laser, profile, drift, order, start, doors, boxes, faults), which
+the campaign puts in the run's report. Deterministic in (world, seed).
 """
 from __future__ import annotations
 
@@ -46,12 +47,14 @@ START_CLEAR = 0.3              # m from the start's centre to anything: the foot
 PERSON_CLEAR = 0.6             # m from the start's centre to where any person starts walking
 FAULTS_MAX = 2                 # faults drawn per hospital run at most
 ESCAPE_FAULTS = ("invalid", "dropout", "odometry_jump")
+# the draws' own random streams, apart from the generators' and the simulator's for the same seed
+HOSPITAL_STREAM, ESCAPE_STREAM = 0x5EED, 0xE5C
 ESCAPE_FAULT_WINDOW = (2.0, 8.0)   # s: an escape run's fault begins in this span (runs take 10-20 s)
 
 
 def randomize_hospital(world: dict, seed: int, faults: bool = False) -> tuple[dict, list[int], dict]:
     """(world dict, cabinet order, what was drawn) for one hospital run."""
-    rng = np.random.default_rng([seed, 0x5EED])
+    rng = np.random.default_rng([seed, HOSPITAL_STREAM])
     out = copy.deepcopy(world)
     out.pop("_cabinet_order", None)
     sc = out.setdefault("scenario", {})
@@ -97,7 +100,7 @@ def randomize_hospital(world: dict, seed: int, faults: bool = False) -> tuple[di
 def randomize_escape(world: dict, seed: int, faults: bool = False) -> tuple[dict, dict]:
     """(world dict, what was drawn) for one escape run: the laser, profile and drift, and
     with `faults` one sensor fault. The room's generator has drawn its start already."""
-    rng = np.random.default_rng([seed, 0xE5C])
+    rng = np.random.default_rng([seed, ESCAPE_STREAM])
     out = copy.deepcopy(world)
     sc = out.setdefault("scenario", {})
     sc.pop("faults", None)

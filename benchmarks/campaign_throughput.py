@@ -19,9 +19,7 @@ import time
 from pathlib import Path
 
 from emc.campaign.__main__ import run_campaign
-from emc.campaign.runs import plan
-
-MEASURED = ("wall_time_s", "tick_ms", "rtf")
+from emc.campaign.runs import plan, simulated
 
 
 def _timed(specs, out: Path, workers: int, scheduler: str | None) -> tuple[float, list[dict]]:
@@ -51,8 +49,7 @@ def main() -> None:
             dask_s, dask = _timed(specs, Path(tmp) / f"dask{k}", cores, cluster.scheduler_address)
             walls["process pool"].append(pool_s)
             walls["dask"].append(dask_s)
-            same &= [{x: v for x, v in r.items() if x not in MEASURED} for r in pool] == \
-                    [{x: v for x, v in r.items() if x not in MEASURED} for r in dask]
+            same &= [simulated(r) for r in pool] == [simulated(r) for r in dask]
             print(f"repeat {k + 1}: process pool {pool_s:.1f} s, dask {dask_s:.1f} s", flush=True)
     print(f"\n{n} runs ({args.escape} escape, {args.hospital} hospital) on {cores} workers, "
           f"{args.repeats} repeat(s)")

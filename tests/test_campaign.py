@@ -8,6 +8,7 @@ import json
 import pytest
 
 from emc.campaign import runs
+from emc.campaign.runs import simulated
 from emc.campaign.__main__ import EXIT_BAD_INPUT, main, run_campaign
 from emc.global_map import FREE_RADIUS
 from sim.fault_gen import unreachable
@@ -16,13 +17,6 @@ from sim.randomize import PICO_LASER, randomize_escape, randomize_hospital
 from sim.rooms import generate_room
 from sim.variants import hospital_2019_variants
 from sim.world import parse_world
-
-MEASURED = ("wall_time_s", "tick_ms", "rtf")   # the keys of a record that are measured, not simulated
-
-
-def simulated(record: dict) -> dict:
-    return {k: v for k, v in record.items() if k not in MEASURED}
-
 
 def test_plan_names_every_run_and_makes_every_fifth_hospital_a_2019_variant(tmp_path):
     world = tmp_path / "room.json"

@@ -8,16 +8,10 @@ import json
 import pytest
 
 from emc.campaign import runs
+from emc.campaign.runs import simulated
 from emc.campaign.__main__ import main, run_campaign
 
 distributed = pytest.importorskip("distributed")
-
-MEASURED = ("wall_time_s", "tick_ms", "rtf")
-
-
-def simulated(record: dict) -> dict:
-    return {k: v for k, v in record.items() if k not in MEASURED}
-
 
 def test_a_campaign_on_a_dask_cluster_matches_the_process_pool(tmp_path):
     specs = runs.plan(2, 1, [], seed=3)

@@ -22,7 +22,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-from emc.campaign.runs import RUNS_DIR, RunSpec, check_world_file, finish_record, load_records, plan, run_one
+from emc.campaign.runs import RUNS_DIR, RunSpec, check_world_file, load_records, lost_record, plan, run_one
 from emc.config import ConfigError, load_config
 
 EXIT_WON, EXIT_LOST, EXIT_BAD_INPUT = 0, 1, 2
@@ -164,10 +164,7 @@ def run_campaign(specs: list[RunSpec], out: Path, workers: int = 1, scheduler: s
                 try:
                     record = future.result()
                 except Exception as exc:  # noqa: BLE001 - a worker lost (killed, out of memory): that run is lost
-                    record = finish_record({"run": spec.run, "family": spec.family, "success": False,
-                                            "reason": "aborted", "sim_time_s": 0.0, "collisions": 0,
-                                            "message": f"the worker failed: {type(exc).__name__}: {exc}"},
-                                           out / RUNS_DIR, out / RUNS_DIR / f"{spec.run}.png")
+                    record = lost_record(spec, out, "the worker failed", exc)
                 records[spec.run] = record
                 bar.add(record)
     finally:

@@ -19,6 +19,7 @@ from emc.config import load_config
 FAMILIES = ("escape", "hospital", "hospital_2019", "file")
 VARIANT_SHARE = 5          # of the --hospital runs, every fifth is a 2019 variant
 RUNS_DIR = "runs"
+MEASURED_KEYS = ("wall_time_s", "tick_ms", "rtf")   # measured on the worker's clock, not simulated
 
 
 @dataclass(frozen=True)
@@ -126,12 +127,27 @@ def run_one(spec: RunSpec, out_dir: str, record_failures: bool = False) -> dict:
         record.update(trial.report, randomized=drawn, bound_s=bound,
                       localization_trace=trial.localization_trace)
     except Exception as exc:  # noqa: BLE001 - a campaign records every failure and goes on
-        record.update(challenge="hospital" if spec.family != "escape" else "escape", world=spec.source or spec.run,
-                      seed=spec.seed, success=False, reason="aborted", sim_time_s=0.0, wall_time_s=0.0, ticks=0,
-                      collisions=0, message=f"the run could not be done: {type(exc).__name__}: {exc}",
-                      traceback="".join(traceback.format_exception(exc)), bound_s=None, randomized={},
-                      localization_trace=[])
+        return lost_record(spec, out_dir, "the run could not be done", exc)
     return finish_record(record, runs, png)
+
+
+def lost_record(spec: RunSpec, out_dir: str | Path, what: str, exc: BaseException) -> dict:
+    """The record (written) of a run that failed outside the stack's own loop: `what` failed,
+    with `exc`'s traceback (the run could not be drawn or set up, or its worker died)."""
+    runs = Path(out_dir) / RUNS_DIR
+    runs.mkdir(parents=True, exist_ok=True)
+    record = {"run": spec.run, "family": spec.family, "spec": asdict(spec),
+              "challenge": "escape" if spec.family == "escape" else "hospital", "world": spec.source or spec.run,
+              "seed": spec.seed, "success": False, "reason": "aborted", "sim_time_s": 0.0, "wall_time_s": 0.0,
+              "ticks": 0, "collisions": 0, "message": f"{what}: {type(exc).__name__}: {exc}",
+              "traceback": "".join(traceback.format_exception(exc)), "bound_s": None, "randomized": {},
+              "localization_trace": []}
+    return finish_record(record, runs, runs / f"{spec.run}.png")
+
+
+def simulated(record: dict) -> dict:
+    """A record without its MEASURED_KEYS: what must be the same for the same spec, on any worker."""
+    return {k: v for k, v in record.items() if k not in MEASURED_KEYS}
 
 
 def finish_record(record: dict, runs: Path, png: Path) -> dict:

@@ -44,7 +44,7 @@ def main() -> None:
             if sim.ended:
                 break
         medians.append(statistics.median(times))
-    substeps = round(tick / config.sim.physics_dt)
+    substeps = round(tick / sim.settings.physics_dt)
     print(f"world {Path(args.world).name}: {world.scenario.laser.beams} beams, "
           f"{substeps} physics sub-steps per {tick * 1000:.0f} ms step")
     print(f"median time of one simulation step: {statistics.median(medians) * 1000:.3f} ms "

@@ -75,9 +75,11 @@ class PerceptorConfig:
     proximity_radius: float = rng(0.0, 10.0, lo_open=True)
     surroundings_radius: float = rng(0.0, 10.0, lo_open=True)   # >= proximity_radius
     memory_spacing: float = rng(0.001, 1.0)          # points per wall = length / spacing
+    wall_memory_age: float = rng(0.0, 3600.0)
     fit_beam_stride: int = rng(1, 1000)
     fit_retry_turn: float = rng(0.0, PI)
     min_fit_inliers: float = rng(0.0, 1.0)
+    last_turn_fit_margin: float = rng(0.0, 1.0)
     align_beam_stride: int = rng(1, 1000)
     align_every: int = rng(1, 1000)
     memory_every: int = rng(1, 1000)
@@ -244,6 +246,7 @@ class HospitalConfig:
     shortcut_clearance: float = rng(0.0, 2.0, lo_open=True)
     shortcut_every: int = rng(1, 1000)
     heading_horizon: int = rng(1, 10000)
+    cruise_slack: float = rng(0.0, 60.0)
     same_block_distance: float = rng(0.0, 10.0, lo_open=True)
     visit_margin: float = rng(0.0, 1.0, lo_open=True)
     visit_heading: float = rng(0.0, PI, lo_open=True)

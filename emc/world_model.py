@@ -88,6 +88,8 @@ class WorldModel:
     relocations: int = 0                      # times tracking was lost and the robot fitted again
     odometry_jumps: int = 0                   # odometry readings not believed (absorbed into the zero frame)
     fit_searches: int = 0                     # exhaustive pose searches run: first fits, and tracking lost
+    fit_last_turn: bool = False               # the task manager's last turn for a first fit: the better of two
+                                              # nearly alike poses is taken rather than none (perceptor)
     rejected_doors: list[np.ndarray] = field(default_factory=list)  # openings found to be no door (zero frame)
 
     shut_doors: set[int] = field(default_factory=set)  # doorways of the global map the laser saw shut

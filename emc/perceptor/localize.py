@@ -40,6 +40,7 @@ from scipy import ndimage
 
 from emc.config import LocalizeConfig
 from emc.geometry import Pose, wrap_angle
+from emc.segments import point_segment_distance
 
 OUTSIDE = 1.0e3  # m: what a lookup outside the grid reads ("far from any wall")
 
@@ -556,13 +557,18 @@ def _first_hits(origin: np.ndarray, directions: np.ndarray, segments: np.ndarray
 
 
 def _candidate_score(points: np.ndarray, field: DistanceField, pose: Pose,
-                     config: LocalizeConfig) -> tuple[float, float]:
+                     config: LocalizeConfig, doors: np.ndarray | None = None) -> tuple[float, float]:
     """Mean truncated distance and inlier share of robot-frame points at a pose. A point
     the map says cannot be seen from there (its beam crosses a wall more than
     `see_through` before reaching it) costs the full `truncate` and is no inlier: without
-    this, an L of two walls seen in a corner fits every corner of a room alike."""
+    this, an L of two walls seen in a corner fits every corner of a room alike. A point on
+    one of the map's doorways (`doors`, (D, 2, 2)) is explained too: any doorway may be shut,
+    and a hallway lined with shut doors would otherwise leave so much unexplained at the true
+    pose that its mirror image scores as well."""
     q = pose.transform_points(points)
     d = field.lookup(q)
+    if doors is not None and len(doors):
+        d = np.minimum(d, point_segment_distance(q[:, None, :], doors[None, :, 0], doors[None, :, 1]).min(axis=1))
     cost = np.minimum(d, config.truncate)
     inlier = d < config.inlier_distance
     if field.segments is not None and len(field.segments):
@@ -577,7 +583,7 @@ def _candidate_score(points: np.ndarray, field: DistanceField, pose: Pose,
 
 
 def _fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None, config: LocalizeConfig,
-         headings: tuple[float, float] | None = None) -> FitResult:
+         headings: tuple[float, float] | None = None, doors: np.ndarray | None = None) -> FitResult:
     """global_fit, optionally over a window of headings only (see `_coarse_candidates`)."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
@@ -595,7 +601,7 @@ def _fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None, conf
         pose, _, _ = refine(score_pts, field, Pose(float(x), float(y), float(a)), config)
         if not _allowed(np.array([[pose.x, pose.y]]), field, area, config)[0]:
             continue  # refined out of the area (or out of the map): not an answer
-        score, inl = _candidate_score(score_pts, field, pose, config)
+        score, inl = _candidate_score(score_pts, field, pose, config, doors)
         refined.append((score, -inl, pose))
     if not refined:
         return none
@@ -613,7 +619,7 @@ def _fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None, conf
 
     final, _, _ = refine(pts if len(pts) <= 20 * config.score_points else _spread(pts, 20 * config.score_points),
                          field, best, config)
-    score, inl = _candidate_score(score_pts, field, final, config)
+    score, inl = _candidate_score(score_pts, field, final, config, doors)
     if score > best_score:  # polishing with every point never makes the answer worse
         final, score, inl = best, best_score, -best_neg_inl
     # what the best leaves unexplained (clutter, people, shut doors) may hide the evidence
@@ -628,13 +634,15 @@ def _fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None, conf
 
 
 def global_fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None,
-               config: LocalizeConfig) -> FitResult:
+               config: LocalizeConfig, doors: np.ndarray | None = None) -> FitResult:
     """Where on the map the robot is, from laser points alone (heading unknown).
 
     points: (N, 2) in the current robot frame (one scan, or several accumulated while
     turning: those carry the odometry's drift, so polish the answer with `refine` on the
     latest scan); area: polygon (k, 2) the robot is known to be in (the start area), or
-    None for anywhere inside the map (the open space its walls enclose).
+    None for anywhere inside the map (the open space its walls enclose); doors: (D, 2, 2) the
+    map's doorways, whose points count as explained when the candidates are compared (a door
+    may be shut), or None.
 
     Coarse to fine: `fit_points` points spread over the bearings are scored at every
     position `coarse_resolution` apart (clear of the walls by `min_clearance`) and every
@@ -651,5 +659,5 @@ def global_fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None
     room, or a corridor seen only as two parallel walls, is reported as not unique rather
     than guessed.
     """
-    return _fit(points, field, area, config)
+    return _fit(points, field, area, config, doors=None if doors is None else np.asarray(doors, float).reshape(-1, 2, 2))
 

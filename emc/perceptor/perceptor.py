@@ -201,7 +201,11 @@ class Perceptor:
         if world.map_from_zero is not None:
             segments, to_robot = self._map_segments(world), world.map_pose.inverse()
         elif world.local_map is not None:
-            confirmed = [w for w in world.local_map.walls if is_confirmed(w, self.config.merge)]
+            # only walls seen a moment ago: an older one was placed by an odometry that has drifted
+            # since (a degree per full turn), and its ghost beside the true wall would narrow a
+            # 0.55 m corridor until the robot jams in it
+            confirmed = [w for w in world.local_map.walls if is_confirmed(w, self.config.merge)
+                         and world.time - w.last_seen <= p.wall_memory_age]
             if confirmed:
                 segments, to_robot = np.array([[w.start, w.end] for w in confirmed]), world.pose.inverse()
         if segments is not None:
@@ -239,10 +243,14 @@ class Perceptor:
         self._fit_heading = world.pose.a
         cloud = self._fit_origin.inverse().transform_points(np.concatenate(self._fit_clouds))
         area = world.relocate_area if world.relocate_area is not None else world.global_map.start_area
-        result = localize.global_fit(cloud, self._distance_field(world), area, c)
+        result = localize.global_fit(cloud, self._distance_field(world), area, c, world.global_map.door_segments())
         world.fit_searches += 1
         world.fit_score = result.score
-        if result.unique and result.inliers >= p.min_fit_inliers:
+        # the last turn allowed: the better of two nearly alike poses rather than none (a start
+        # area in a hallway of repeated rooms), when it is clearly the better one
+        last_resort = (world.fit_last_turn and not world.tracking_lost and result.runner_up is not None
+                       and result.runner_up_score - result.score >= p.last_turn_fit_margin)
+        if (result.unique or last_resort) and result.inliers >= p.min_fit_inliers:
             world.map_from_zero = result.pose.compose(self._fit_origin.inverse())
             world.map_pose = world.map_from_zero.compose(world.pose)
             self._aligned_at = world.pose

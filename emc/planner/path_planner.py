@@ -35,7 +35,7 @@ from emc.perceptor.types import Exit
 from emc.planner import escape as geo
 from emc.planner.graph import Graph
 from emc.planner.roadmap import build_roadmap, cabinet_visit_pose, in_visit_square
-from emc.planner.route import diagonal_headings, door_in_front, straight_reach
+from emc.planner.route import cruise_heading, diagonal_headings, door_in_front, straight_reach
 from emc.world_model import Mode, Status, WorldModel
 
 CARROT_LEAD = 0.6  # m ahead on the corridor axis
@@ -251,6 +251,10 @@ class PathPlanner:
         near_end = end if free <= horizon else None
         headings = list(diagonal_headings(travel[:horizon], pose.a, near_end, DIAGONAL)) + list(travel[horizon:] - DIAGONAL)
         if end is not None:
+            if free == 0:  # on the last leg: on the diagonal until it is time to turn to the cabinet
+                r, h = self.config.robot, self.config.hospital
+                end = cruise_heading(np.array((pose.x, pose.y)), points[-1], end, math.hypot(r.max_vx, r.max_vy),
+                                     r.max_va, h.cruise_slack, DIAGONAL)
             headings.append(end)
         poses = [Pose(float(xy[0]), float(xy[1]), float(wrap_angle(h))) for xy, h in zip(points, headings)]
         world.path = poses
@@ -392,6 +396,15 @@ class PathPlanner:
         left, right = room(side), room(-side)
         sign = 1.0 if left >= right else -1.0
         step = min(hospital.give_way_step, max(left, right) - 0.05)
+        if step < hospital.give_way_step / 2:
+            # wedged in (a wall on one side, a person on the other) with no trail to go back on:
+            # back off, straight or aslant, wherever there is most room. A step aside of nothing
+            # would end at once, and the robot would be blocked in the same place again and again
+            backs = [-ahead, (side - ahead) / math.sqrt(2.0), (-side - ahead) / math.sqrt(2.0)]
+            runs = [room(d) for d in backs]
+            k = int(np.argmax(runs))
+            if runs[k] - 0.05 > max(step, 0.0):
+                return [here + backs[k] * min(hospital.give_way_retreat, runs[k] - 0.05)]
         return [here + sign * side * max(step, 0.0) - ahead * 0.1]
 
     def _extend_trail(self, pose: Pose) -> None:

@@ -1,7 +1,10 @@
-"""Two questions the path planner asks of the way ahead while it follows a route, as pure
-functions: how far along the route can the robot drive straight (`straight_reach`), and is
-it standing in front of a shut doorway that the route crosses next (`door_in_front`)."""
+"""What the path planner asks of the way ahead while it follows a route, as pure functions:
+how far along the route can the robot drive straight (`straight_reach`), is it standing in
+front of a shut doorway that the route crosses next (`door_in_front`), and how should it head
+on each leg (`diagonal_headings`, `cruise_heading`)."""
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -81,3 +84,24 @@ def diagonal_headings(travel: np.ndarray, start: float, end: float | None, offse
         out[k] = options[k, choice]
         choice = back[k, choice]
     return (out + np.pi) % (2 * np.pi) - np.pi
+
+
+def cruise_heading(here: np.ndarray, goal: np.ndarray, final: float, speed: float, turn_rate: float,
+                   slack: float, offset: float) -> float:
+    """The heading to hold on the last leg, to a pose whose heading `final` is given (a cabinet's
+    front): the diagonal of the way to `goal` nearest to `final` (heading = way -/+ offset) while
+    the leg at `speed` still takes longer than the turn from it to `final` at `turn_rate` plus
+    `slack` seconds, then `final`. A leg driven sideways, facing the cabinet from its start,
+    goes at 0.5 m/s; on the diagonal at 0.71."""
+    d = np.asarray(goal, dtype=float) - np.asarray(here, dtype=float)
+    distance = float(np.hypot(*d))
+    if distance < 1e-9:
+        return final
+    way = math.atan2(d[1], d[0])
+    diagonal = min((way - offset, way + offset), key=lambda h: abs(_wrap(final - h)))
+    rest = abs(_wrap(final - diagonal))
+    return float(_wrap(diagonal)) if distance / speed > rest / turn_rate + slack else final
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi

@@ -4,6 +4,7 @@
     INIT        init          idle                 the zero pose is set                  → FIT
     FIT         fit           PP_MODE_ROTATE       a good, unique fit                    → PLAN
                                                    a full turn without one               → FIT_MOVE (or ERROR)
+                                                   (the last turn takes a clearly better best)
     FIT_MOVE    fit           PP_MODE_EXPLORE      another spot of the start area        → FIT
     PLAN        execute       PP_MODE_PLAN         a path to the cabinet                 → FOLLOW
                                                    no path                               → RESET (or ERROR)
@@ -116,6 +117,8 @@ class HospitalTaskManager(TableTaskManager):
 
     def count_fit_turn(self, world: WorldModel) -> None:
         self.fit_turns += 1
+        # on the last turn the perceptor takes the better of two nearly alike poses rather than none
+        world.fit_last_turn = self.fit_turns + 1 >= self.config.max_fit_turns
 
     def count_replan(self, world: WorldModel) -> None:
         self.replans += 1

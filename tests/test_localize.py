@@ -292,3 +292,31 @@ def test_align_recovers_from_an_odometry_jump(hospital, t):
     assert estimated[later].max() < 0.05                          # recovered within 1 s
     assert estimated[times < t].max() <= 0.08
     assert np.mean(estimated) <= 0.03
+
+
+# ---------------------------------------------------------------------------------------------
+# Doorways in the comparison of candidates (campaign hospital 16)
+# ---------------------------------------------------------------------------------------------
+
+def test_a_start_in_a_hallway_lined_with_shut_doors_fits_uniquely_when_doorways_count():
+    """Campaign hospital 16: a start area in a long hallway whose doorways are mostly shut
+    (closed and request doors). At the true pose 18% of the first scan lay on shut doors and
+    missed the map, so the hallway's mirror image scored within the uniqueness margin and the
+    run was given up after four turns. Points on a doorway are explained (a door may be shut):
+    the first scan alone now fits, uniquely, at the truth."""
+    from emc.campaign.runs import RunSpec, world_of
+    from emc.global_map import parse_map
+    from sim.simulator import Simulator
+    from sim.world import parse_world
+
+    data, _, _, _ = world_of(RunSpec("hospital-00016", "hospital", 16))
+    world = parse_world(data, "hospital-00016", "hospital")
+    gmap = parse_map(world.robot_view, source="hospital-00016", challenge="hospital")
+    points = scan_points(Simulator(world, 16).read_laser_data())
+    field = build_distance_field(map_segments(gmap), LOC.resolution, LOC.margin)
+    truth = world.scenario.start
+    without = global_fit(points, field, gmap.start_area, LOC)
+    assert not without.unique     # what the run met: the mirror image too close
+    fit = global_fit(points, field, gmap.start_area, LOC, gmap.door_segments())
+    assert fit.unique
+    assert_found(fit, Pose(truth.x, truth.y, truth.a))

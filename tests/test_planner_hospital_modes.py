@@ -9,7 +9,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from emc.config import load_config
 from emc.geometry import Pose
@@ -104,3 +103,24 @@ def test_the_retreat_goes_back_the_way_the_robot_came_skipping_its_loops():
     ys = [p[1] for p in back]
     assert ys == sorted(ys, reverse=True), "always further back, never to and fro"
     assert planner._retreat_points(here, 5.0) == []    # the trail does not lead that far
+
+
+def test_wedged_between_a_wall_and_a_person_with_no_trail_the_robot_backs_off():
+    # the hallway's west wall at x = 2.7, a person at (3.42, 2.3) right beside the robot, the way
+    # north: no room to either side, nothing to go back along. A step aside of nothing ended at
+    # once and the robot was blocked in the same place again and again (minutes of BREAK and
+    # GIVE_WAY in the relocation test); it backs off where there is room instead
+    pose = Pose(2.94, 2.23, 0.66)
+    planner, world = PathPlanner(CONFIG), world_at(pose, cabinet=3)
+    wall = np.column_stack((np.full(80, 2.7), np.linspace(1.2, 3.2, 80)))
+    angles = np.linspace(0.0, 2.0 * math.pi, 60, endpoint=False)
+    person = np.column_stack((3.42 + 0.2 * np.cos(angles), 2.3 + 0.2 * np.sin(angles)))
+    seen = np.vstack((wall, person))
+    world.surroundings = world.proximity = pose.inverse().transform_points(seen)
+    world.next_node = world.destination = Pose(3.0, 5.6, math.pi / 2)
+    assert step(planner, world, Mode.PP_MODE_EXPLORE) == Status.STATE_BUSY
+    goal = np.array((world.next_node.x, world.next_node.y))
+    here = np.array((pose.x, pose.y))
+    assert goal[1] < here[1] - 0.3                               # back, the way it came
+    assert np.hypot(*(goal - here)) > 0.3
+    assert np.min(np.hypot(*(seen - goal).T)) > CONFIG.drive.target_clearance   # to somewhere free

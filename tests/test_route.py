@@ -1,10 +1,14 @@
-"""The path planner's two questions about the way ahead (emc/planner/route.py), alone."""
+"""What the path planner asks about the way ahead (emc/planner/route.py), alone: how far it can drive straight, a shut doorway in front, the heading of the last leg."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pytest
 
 from emc.planner.free_roadmap import clearance_map
-from emc.planner.route import door_in_front, straight_reach
+from emc.geometry import wrap_angle
+from emc.planner.route import cruise_heading, door_in_front, straight_reach
 
 # an L of 1.6 m corridors: along y = 0..1.6 from x = 0 to 6, then up x = 4.4..6 to y = 6
 L_WALLS = np.array([[[0, 0], [6, 0]], [[6, 0], [6, 6]], [[6, 6], [4.4, 6]], [[4.4, 6], [4.4, 1.6]],
@@ -52,3 +56,22 @@ def test_door_in_front_keeps_a_margin_inside_the_doorway_s_width():
     assert door_in_front(edge, beyond, doors, [0], 0.8) == 0
     assert door_in_front(edge, beyond, doors, [0], 0.8, margin=0.1) is None
     assert door_in_front(np.array([2.85, 1.0]), beyond, doors, [0], 0.8, margin=0.1) == 0
+
+
+def test_the_last_leg_is_driven_on_the_diagonal_nearest_the_cabinet_until_it_is_time_to_turn():
+    speed, rate, slack, diagonal = 0.71, 1.2, 1.0, math.pi / 4
+    facing_west = math.pi                       # the cabinet's heading at the end of the leg
+    # 3 m due south to the visit pose: sideways (facing west) it would go at 0.5 m/s
+    far = cruise_heading(np.array((0.0, 3.0)), np.array((0.0, 0.0)), facing_west, speed, rate, slack, diagonal)
+    way = -math.pi / 2
+    assert abs(abs(wrap_angle(far - way)) - diagonal) < 1e-9        # on a diagonal of the way ...
+    assert abs(wrap_angle(facing_west - far)) == pytest.approx(diagonal)   # ... the one nearer the cabinet
+    # close in there is no time left to turn the last 45 degrees: face the cabinet
+    near = cruise_heading(np.array((0.0, 0.8)), np.array((0.0, 0.0)), facing_west, speed, rate, slack, diagonal)
+    assert near == facing_west
+    # the switch comes where the rest of the leg takes the turn's time plus the slack
+    switch = speed * (diagonal / rate + slack)
+    assert cruise_heading(np.array((0.0, switch + 0.01)), np.zeros(2), facing_west, speed, rate, slack,
+                          diagonal) != facing_west
+    assert cruise_heading(np.array((0.0, switch - 0.01)), np.zeros(2), facing_west, speed, rate, slack,
+                          diagonal) == facing_west

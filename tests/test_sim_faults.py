@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import beam_nearest, drive, fresh_scan, make_sim, odom_pose, pose, square_room
+from conftest import beam_nearest, drive, fresh_scan, make_sim, pose, square_room
 
 TICK = 0.05
 

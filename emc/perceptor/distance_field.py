@@ -1,0 +1,189 @@
+"""The distance field of the map, which localisation reads (emc/perceptor/localize.py): the
+distance from every grid node to the nearest wall or cabinet edge, rasterised and
+`cv2.distanceTransform`ed, exact within a band around the walls; and, cached per field, which
+of its nodes are wall material and which are inside the map (`_regions`)."""
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy import ndimage
+
+OUTSIDE = 1.0e3  # m: what a lookup outside the grid reads ("far from any wall")
+
+
+# ---------------------------------------------------------------------------------------------
+# The distance field
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class DistanceField:
+    """Distance (m) from every grid node to the nearest map wall or cabinet edge.
+
+    Node (row i, column j) is the map point (origin[0] + j * resolution, origin[1] + i *
+    resolution): rows run along y, columns along x. Lookups interpolate bilinearly between
+    the four nodes around a point; outside the grid they read `OUTSIDE` (gradient zero).
+    """
+    origin: tuple[float, float]
+    resolution: float
+    distance: np.ndarray  # (H, W) float32
+    segments: np.ndarray | None = None  # (S, 2, 2) the segments it was built from: global_fit
+                                        # ray casts them to spot points seen through a wall
+
+    def _sample(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bilinear distance (N,) and its gradient (N, 2) at map points (N, 2)."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        h, w = self.distance.shape
+        u = (pts[:, 0] - self.origin[0]) / self.resolution
+        v = (pts[:, 1] - self.origin[1]) / self.resolution
+        with np.errstate(invalid="ignore"):
+            inside = (u >= 0.0) & (u < w - 1) & (v >= 0.0) & (v < h - 1)
+        # non-finite points read OUTSIDE below; any cell will do for them meanwhile
+        # (np.where is several times cheaper than np.nan_to_num on these small arrays)
+        j0 = np.clip(np.where(np.isfinite(u), u, 0.0), 0, w - 2).astype(np.intp)
+        i0 = np.clip(np.where(np.isfinite(v), v, 0.0), 0, h - 2).astype(np.intp)
+        fu = u - j0
+        fv = v - i0
+        flat = self.distance.ravel()
+        k = i0 * w + j0
+        d00, d01, d10, d11 = flat[k], flat[k + 1], flat[k + w], flat[k + w + 1]
+        top = d00 + fu * (d01 - d00)      # along x at row i0
+        bottom = d10 + fu * (d11 - d10)   # along x at row i0 + 1
+        grad = np.empty((len(pts), 2))
+        grad[:, 0] = ((1.0 - fv) * (d01 - d00) + fv * (d11 - d10)) / self.resolution
+        grad[:, 1] = (bottom - top) / self.resolution
+        dist = top + fv * (bottom - top)
+        if not inside.all():
+            dist[~inside] = OUTSIDE
+            grad[~inside] = 0.0
+        return dist, grad
+
+    def lookup(self, points: np.ndarray) -> np.ndarray:
+        """(N,) distance at map points (N, 2), bilinear; outside the grid: `OUTSIDE`."""
+        return self._sample(points)[0]
+
+    def gradient(self, points: np.ndarray) -> np.ndarray:
+        """(N, 2) d distance / d (x, y) of the bilinear interpolant (zero outside the grid)."""
+        return self._sample(points)[1]
+
+
+def _segment_distance(px: np.ndarray, py: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from points (arrays of any shape) to the segment ab."""
+    ex, ey = b[0] - a[0], b[1] - a[1]
+    length2 = ex * ex + ey * ey
+    t = np.clip(((px - a[0]) * ex + (py - a[1]) * ey) / length2, 0.0, 1.0)
+    return np.hypot(px - a[0] - t * ex, py - a[1] - t * ey)
+
+
+def build_distance_field(segments: np.ndarray, resolution: float, margin: float) -> DistanceField:
+    """The distance field of segments (S, 2, 2) over their bounds plus `margin`.
+
+    The segments are rasterised (cv2.line with sub-pixel end points) onto a grid whose
+    origin is a multiple of `resolution` (walls on round coordinates then fall on nodes),
+    and `cv2.distanceTransform` (L2, precise) gives the distance to the nearest wall
+    pixel. Rasterising rounds a wall to the nearest node, up to half a cell; within a band
+    of a few cells around the walls, where the fit and the alignment read the field, the
+    exact point-to-segment distance replaces it.
+    """
+    segs = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
+    if len(segs) == 0:
+        raise ValueError("build_distance_field: no segments")
+    if not resolution > 0:
+        raise ValueError(f"build_distance_field: resolution must be positive, got {resolution}")
+    flat = segs.reshape(-1, 2)
+    origin = np.floor((flat.min(axis=0) - margin) / resolution) * resolution
+    top = flat.max(axis=0) + margin
+    w, h = (np.ceil((top - origin) / resolution).astype(int) + 1)
+    grid = np.full((h, w), 255, dtype=np.uint8)
+    shift = 8
+    cells = np.round((segs - origin) / resolution * (1 << shift)).astype(np.int64)
+    for (x1, y1), (x2, y2) in cells:
+        cv2.line(grid, (int(x1), int(y1)), (int(x2), int(y2)), 0, thickness=1, lineType=cv2.LINE_8,
+                 shift=shift)
+    dist = cv2.distanceTransform(grid, cv2.DIST_L2, cv2.DIST_MASK_PRECISE).astype(np.float64) * resolution
+
+    # exact near the walls: each segment against the nodes of its bounding box plus the band
+    band = max(0.1, 4.0 * resolution)
+    exact = np.full((h, w), np.inf)
+    reach = int(math.ceil(band / resolution)) + 1
+    for a, b in segs:
+        lo = np.floor((np.minimum(a, b) - origin) / resolution).astype(int) - reach
+        hi = np.ceil((np.maximum(a, b) - origin) / resolution).astype(int) + reach + 1
+        j0, i0 = max(lo[0], 0), max(lo[1], 0)
+        j1, i1 = min(hi[0], w), min(hi[1], h)
+        if j0 >= j1 or i0 >= i1:
+            continue
+        xs = origin[0] + np.arange(j0, j1) * resolution
+        ys = origin[1] + np.arange(i0, i1) * resolution
+        d = _segment_distance(xs[None, :], ys[:, None], a, b)
+        np.minimum(exact[i0:i1, j0:j1], d, out=exact[i0:i1, j0:j1])
+    near = exact < band
+    dist[near] = exact[near]
+    return DistanceField((float(origin[0]), float(origin[1])), float(resolution), dist.astype(np.float32),
+                         segs.copy())
+
+
+def map_segments(gmap) -> np.ndarray:
+    """(S, 2, 2): the map's wall faces and every cabinet's outline. Doorways are left open:
+    a door may be shut, but points on it are then rejected as not on the map."""
+    return gmap.solid_faces()
+
+
+_REGIONS: "weakref.WeakKeyDictionary[DistanceField, tuple[float, np.ndarray, np.ndarray]]" = \
+    weakref.WeakKeyDictionary()
+
+
+def _regions(field: DistanceField, open_clearance: float) -> tuple[np.ndarray, np.ndarray]:
+    """(material, inside), (H, W) bool each, computed once per field.
+
+    The nodes off the walls fall into 4-connected regions (rasterised walls are 8-connected
+    lines, which 4-connected regions cannot cross). An enclosed region no point of which is
+    `open_clearance` from its walls is material, the inside of a thick wall or a cabinet,
+    where no beam can go. `inside`: the other enclosed regions, where the robot may be. If
+    there are any, the walls form a closed outline and all outside it (connected to the
+    grid's border) is material too; if not (an outline with a gap), the robot may be at any
+    open node and only the enclosed thin regions are material."""
+    cached = _REGIONS.get(field)
+    if cached is not None and cached[0] == open_clearance:
+        return cached[1], cached[2]
+    off = field.distance > 0.6 * field.resolution
+    labels, count = ndimage.label(off)
+    border = np.unique(np.concatenate((labels[0], labels[-1], labels[:, 0], labels[:, -1])))
+    widest = np.zeros(count + 1, dtype=np.float32)
+    if count:   # per region its widest point (ufunc.at: many times faster than ndimage.maximum here)
+        np.maximum.at(widest, labels.ravel(), field.distance.ravel())
+    widest[0] = 0.0
+    kind_material = widest < open_clearance
+    kind_material[0] = False
+    kind_material[border] = False
+    kind_inside = ~kind_material
+    kind_inside[0] = False
+    kind_inside[border] = False
+    if kind_inside.any():  # a closed outline: no beam from inside ever gets out
+        kind_material[border] = True
+        kind_material[0] = False
+    material = kind_material[labels]
+    inside = kind_inside[labels]
+    if not inside.any():
+        inside = off & ~material
+    material.setflags(write=False)
+    inside.setflags(write=False)
+    _REGIONS[field] = (open_clearance, material, inside)
+    return material, inside
+
+
+def _cells(field: DistanceField, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flat index of the nearest grid node of each point (N, 2), and whether it is on the grid."""
+    h, w = field.distance.shape
+    j = np.rint((points[:, 0] - field.origin[0]) / field.resolution)
+    i = np.rint((points[:, 1] - field.origin[1]) / field.resolution)
+    ok = (i >= 0) & (i < h) & (j >= 0) & (j < w)
+    return np.where(ok, i * w + j, 0).astype(np.intp), ok
+
+
+def _in_mask(field: DistanceField, mask: np.ndarray, points: np.ndarray) -> np.ndarray:
+    flat, ok = _cells(field, points)
+    return ok & mask.ravel()[flat]

@@ -1,0 +1,132 @@
+"""Robust Gauss-Newton of laser points on the distance field (emc/perceptor/localize.py):
+`refine` moves a pose until the points lie on the map, with points far off it (clutter,
+people, shut doors) unweighted and points on the far face of a thick wall matched to its
+near face (`_residuals`)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from emc.config import LocalizeConfig
+from emc.geometry import Pose, wrap_angle
+from emc.perceptor.distance_field import OUTSIDE, DistanceField, _in_mask, _regions
+
+
+def _transform(points: np.ndarray, x: float, y: float, a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.column_stack((x + c * points[:, 0] - s * points[:, 1], y + s * points[:, 0] + c * points[:, 1]))
+
+
+def _residuals(q: np.ndarray, dirs: np.ndarray, field: DistanceField, material: np.ndarray,
+               config: LocalizeConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Residual (N,) and its gradient d r / d q (N, 2) of map points q seen along unit beam
+    directions dirs.
+
+    Mostly the distance to the nearest wall and its gradient. But a laser point lies on a
+    face the beam reached through open space: a point inside a thick wall or a cabinet, or
+    one whose beam ran through one just before it (`back_face` back along the beam), is
+    matched to the face where its beam entered the material instead, with the signed
+    distance to that face (negative: behind it). Without this, a scan shifted by a wall's
+    thickness fits the far faces of the walls as well as the near ones."""
+    d, g = field._sample(q)
+    if not material.any():
+        return d, g
+    # Inside the material with the nearest face behind (the beam's way back), that face is
+    # the entry face and the distance to it is the residual as it is. Suspect: inside with
+    # the nearest face ahead, or in the open with material just behind along the beam.
+    inside = _in_mask(field, material, q)
+    ahead = inside & (np.einsum("ij,ij->i", dirs, g) < 0.0)
+    back = ahead | (~inside & _in_mask(field, material, q - config.back_face * dirs))
+    if not back.any():
+        return d, g
+    idx = np.nonzero(back)[0]
+    qb, db = q[idx], dirs[idx]
+    # march back along each beam (all steps at once) to where it entered the material
+    h = 2.0 * field.resolution
+    steps = h * np.arange(int(math.ceil(config.reject_distance / h)) + 1)
+    ts = np.where(inside[idx], 0.0, config.back_face)[:, None] + steps[None, :]     # (M, S)
+    probe = qb[:, None, :] - ts[:, :, None] * db[:, None, :]
+    within = _in_mask(field, material, probe.reshape(-1, 2)).reshape(ts.shape)
+    active = within.all(axis=1)                    # still inside after the whole march
+    t = ts[np.arange(len(idx)), np.argmax(~within, axis=1)] + field.resolution  # just out, in the open
+    entry = qb - t[:, None] * db
+    de, ge = field._sample(entry)
+    norm = np.hypot(ge[:, 0], ge[:, 1])
+    n = np.where(norm[:, None] > 0.5, ge / np.maximum(norm, 1e-9)[:, None], -db)
+    r = de + t * np.einsum("ij,ij->i", db, n)       # signed distance of q from the entry face
+    r = np.where(active, OUTSIDE, r)               # deeper than we look: not on the map
+    d = d.copy()
+    g = g.copy()
+    d[idx], g[idx] = r, n
+    return d, g
+
+
+def refine(points: np.ndarray, field: DistanceField, initial: Pose, config: LocalizeConfig,
+           iterations: int | None = None) -> tuple[Pose, float, float]:
+    """Robust Gauss-Newton on the distance field from `initial`: minimise sum w_i r_i^2,
+    r_i the distance of point i from the map (see `_residuals` for points behind a face).
+
+    points: (N, 2) in the robot frame. A point farther than `reject_distance` from the map
+    at the current estimate gets no weight (it is a box, a person or a shut door), a point
+    farther than `huber` the Huber weight huber/|r|. The second half of the iterations (or
+    all after the first rough convergence) reject beyond `reject_tight` instead. A little
+    Levenberg-Marquardt damping keeps directions the points do not constrain (along a
+    corridor seen as two parallel walls) where they are.
+    Returns (pose, share of points within inlier_distance, rms distance of those).
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    rng = np.hypot(pts[:, 0], pts[:, 1])
+    pts, rng = pts[rng > 1e-6], rng[rng > 1e-6]
+    x, y, a = initial.x, initial.y, initial.a
+    if len(pts) == 0:
+        return initial, 0.0, math.inf
+    unit = pts / rng[:, None]
+    material = _regions(field, config.open_clearance)[0]
+    n_iter = config.refine_iterations if iterations is None else int(iterations)
+    k = config.huber
+    # two stages: points up to reject_distance pull the estimate in (odometry jumps, coarse
+    # candidates), then only those within reject_tight finish it, so points near but not on
+    # the map (a shut door between its jambs, a box by a wall) do not bias the answer
+    reject, tight_from = config.reject_distance, n_iter // 2
+    for it in range(n_iter):
+        if it >= tight_from:
+            reject = config.reject_tight
+        c, s = math.cos(a), math.sin(a)
+        q = _transform(pts, x, y, a)
+        dirs = np.column_stack((c * unit[:, 0] - s * unit[:, 1], s * unit[:, 0] + c * unit[:, 1]))
+        r, g = _residuals(q, dirs, field, material, config)
+        size = np.abs(r)
+        w = np.where(size < reject, k / np.maximum(size, k), 0.0)
+        total = w.sum()
+        if total < 3.0:
+            break
+        jac = np.column_stack((g[:, 0], g[:, 1], g[:, 1] * (q[:, 0] - x) - g[:, 0] * (q[:, 1] - y)))
+        jw = jac * w[:, None]
+        hess = jw.T @ jac
+        grad = jw.T @ r
+        hess += np.diag(1e-3 * np.diag(hess) + 1e-4 * total)
+        try:
+            step = -np.linalg.solve(hess, grad)
+        except np.linalg.LinAlgError:
+            break
+        dxy = math.hypot(step[0], step[1])
+        if dxy > 0.1:              # never trust a linearisation more than 10 cm or ~6 deg out
+            step[:2] *= 0.1 / dxy
+        step[2] = max(-0.1, min(0.1, step[2]))
+        x, y, a = x + step[0], y + step[1], a + step[2]
+        dxy, da = math.hypot(step[0], step[1]), abs(step[2])
+        if reject == config.reject_tight:
+            if dxy < 1e-5 and da < 1e-5:
+                break
+        elif dxy < 1e-3 and da < 1e-3:
+            tight_from = it + 1    # roughly there: finish with the tight threshold
+    c, s = math.cos(a), math.sin(a)
+    q = _transform(pts, x, y, a)
+    dirs = np.column_stack((c * unit[:, 0] - s * unit[:, 1], s * unit[:, 0] + c * unit[:, 1]))
+    size = np.abs(_residuals(q, dirs, field, material, config)[0])
+    inlier = size < config.inlier_distance
+    share = float(inlier.mean())
+    rms = float(np.sqrt(np.mean(size[inlier] ** 2))) if inlier.any() else math.inf
+    return Pose(float(x), float(y), float(wrap_angle(a))), share, rms

@@ -12,6 +12,7 @@ import numpy as np
 
 from emc.config import load_config
 from emc.geometry import Pose
+from emc.planner.give_way import retreat_points
 from emc.planner.path_planner import PathPlanner
 from emc.global_map import parse_map
 from emc.world_model import Mode, Status, WorldModel
@@ -96,13 +97,13 @@ def test_the_retreat_goes_back_the_way_the_robot_came_skipping_its_loops():
         path += [np.array((3.3, 2.8)), np.array((3.3, 3.0))]
     planner._trail = path
     here = np.array((3.3, 3.05))
-    back = planner._retreat_points(here, 1.5)
+    back = retreat_points(planner._trail, here, 1.5, CONFIG.hospital.trail_spacing)
     assert back, "a 2 m trail leads 1.5 m back"
     assert np.hypot(*(back[-1] - here)) >= 1.5
     assert len(back) <= 9, f"the loops must be skipped: {len(back)} waypoints"
     ys = [p[1] for p in back]
     assert ys == sorted(ys, reverse=True), "always further back, never to and fro"
-    assert planner._retreat_points(here, 5.0) == []    # the trail does not lead that far
+    assert retreat_points(planner._trail, here, 5.0, CONFIG.hospital.trail_spacing) == []    # the trail does not lead that far
 
 
 def test_wedged_between_a_wall_and_a_person_with_no_trail_the_robot_backs_off():

@@ -20,6 +20,8 @@ Hospital (the seed's roadmap):
 - PP_MODE_NEXTNODE: skip to the next node of the path.
 - PP_MODE_BREAKLINKS: break the link the robot could not pass (and every link crossing the
   obstacle ahead); PP_MODE_RESETLINKS: open every broken link again.
+- PP_MODE_EXPLORE on the map: give way to something that moves (the way round it, or back
+  along the trail: give_way.py).
 """
 from __future__ import annotations
 
@@ -28,11 +30,10 @@ import math
 import numpy as np
 
 from emc.config import Config
-from emc.drive.potential_field import free_distance
-from emc.geometry import FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y, Pose, wrap_angle
-from emc.perceptor.memory import with_hidden_side
+from emc.geometry import Pose, wrap_angle
 from emc.perceptor.types import Exit
 from emc.planner import escape as geo
+from emc.planner.give_way import detour_points
 from emc.planner.graph import Graph
 from emc.planner.roadmap import build_roadmap, cabinet_visit_pose, in_visit_square
 from emc.planner.route import cruise_heading, diagonal_headings, door_in_front, straight_reach
@@ -43,7 +44,6 @@ ROTATE_LEAD = 1.0  # rad: the rotate target stays this far ahead, so the turn go
 
 
 DIAGONAL = math.pi / 4  # travel at 45° to the heading: with per-axis caps, 0.71 m/s instead of 0.5
-DETOUR_START_OFFSET = 0.3  # m: a detour's legs start at most about this far from where the robot stands
 START_REACH_LINKS = 2.0  # the robot links to roadmap nodes within this many max_link_lengths first
 
 
@@ -313,7 +313,8 @@ class PathPlanner:
         ahead, then along, past it — or, when it cannot be passed, go back along the trail,
         or, with no trail to go back on, step aside."""
         if entered or not self._detour:
-            self._detour = self._detour_points(world, pose)
+            self._detour, self._retreating = detour_points(pose, world.next_node, world.surroundings, self._trail,
+                                                           self.config)
         here = np.array((pose.x, pose.y))
         while len(self._detour) > 1 and np.hypot(*(self._detour[0] - here)) < self.config.hospital.pass_radius / 2:
             self._detour.pop(0)
@@ -336,77 +337,6 @@ class PathPlanner:
         else:
             world.planner_status = Status.STATE_BUSY
 
-    def _detour_points(self, world: WorldModel, pose: Pose) -> list[np.ndarray]:
-        """The waypoints (map frame) of the way round what blocks the robot on its way to
-        world.next_node; sets _retreating when they lead back along the trail."""
-        here = np.array((pose.x, pose.y))
-        ahead = (np.array((world.next_node.x, world.next_node.y)) - here) if world.next_node is not None \
-            else np.array((math.cos(pose.a), math.sin(pose.a)))
-        ahead = ahead / max(float(np.hypot(*ahead)), 1e-9)
-        side = np.array((-ahead[1], ahead[0]))
-        # what is in the way goes on behind the face the laser sees (a person is round)
-        near = with_hidden_side(world.surroundings, self.config.perceptor.memory_depth,
-                                self.config.perceptor.memory_depth_step)
-        points = pose.transform_points(near) - here if len(near) else np.empty((0, 2))
-        along, lateral = points @ ahead, points @ side
-        blockers = (along > 0.0) & (along < 1.0) & (np.abs(lateral) < 0.6)
-        to_robot = pose.inverse()
-        # how far a run from near the robot is vouched for by what it sees (the surroundings
-        # reach that far from the robot, a move starts up to a few decimetres off it)
-        seen_reach = self.config.perceptor.surroundings_radius - DETOUR_START_OFFSET
-
-        def room(direction: np.ndarray, start: np.ndarray = np.zeros(2)) -> float:
-            """Free run along a map-frame direction, from here moved by `start` (map frame,
-            same heading)."""
-            d = to_robot.transform_points((here + direction)[None])[0]
-            offset = to_robot.transform_points((here + start)[None])[0]
-            return geo_free(near - offset, d / max(float(np.hypot(*d)), 1e-9),
-                            self.config.drive.guard_margin, seen_reach)
-
-        hospital = self.config.hospital
-        clearance = hospital.pass_clearance
-        self._retreating = False
-        if np.any(blockers):
-            # across first, clear of what is ahead; when the robot is too close to it to move
-            # across (its own corners would sweep into it), back off a little first; then
-            # along, past it, if nothing else (a box beside a person) is in the way there
-            backs = hospital.pass_back_step * np.arange(hospital.pass_back_steps + 1)
-            behind = room(-ahead)
-            for back in backs[backs <= behind - 0.05]:
-                start = -ahead * back
-                past = float(np.max(along[blockers])) + clearance + 0.3 + back
-                options = []
-                for sign in (1.0, -1.0):
-                    extent = float(np.max(sign * lateral[blockers]))   # how far the obstacle reaches to that side
-                    shift = max(extent + clearance, 0.0)
-                    across = start + sign * side * shift
-                    if room(sign * side, start) >= shift + 0.05 and \
-                            room(ahead, across) >= min(past, seen_reach) - 0.05:
-                        options.append((shift, sign))
-                if options:
-                    shift, sign = min(options)
-                    first = here + start + sign * side * shift
-                    return ([here + start] if back > 0 else []) + [first, first + ahead * past]
-            retreat = self._retreat_points(here, hospital.give_way_retreat)
-            if retreat:
-                # no way past: go back the way the robot came, far enough that whoever waits for
-                # it walks on, and try again from there
-                self._retreating = True
-                return retreat
-        left, right = room(side), room(-side)
-        sign = 1.0 if left >= right else -1.0
-        step = min(hospital.give_way_step, max(left, right) - 0.05)
-        if step < hospital.give_way_step / 2:
-            # wedged in (a wall on one side, a person on the other) with no trail to go back on:
-            # back off, straight or aslant, wherever there is most room. A step aside of nothing
-            # would end at once, and the robot would be blocked in the same place again and again
-            backs = [-ahead, (side - ahead) / math.sqrt(2.0), (-side - ahead) / math.sqrt(2.0)]
-            runs = [room(d) for d in backs]
-            k = int(np.argmax(runs))
-            if runs[k] - 0.05 > max(step, 0.0):
-                return [here + backs[k] * min(hospital.give_way_retreat, runs[k] - 0.05)]
-        return [here + sign * side * max(step, 0.0) - ahead * 0.1]
-
     def _extend_trail(self, pose: Pose) -> None:
         """Drop a breadcrumb every trail_spacing metres driven on the map."""
         here = np.array((pose.x, pose.y))
@@ -415,23 +345,6 @@ class PathPlanner:
             self._trail.append(here)
             if len(self._trail) > h.trail_length:
                 self._trail.pop(0)
-
-    def _retreat_points(self, here: np.ndarray, distance: float) -> list[np.ndarray]:
-        """Breadcrumbs back along the trail until one is `distance` metres from here (straight
-        line), skipping the loops of a robot that went to and fro: from each crumb on, the
-        oldest crumb near it is next. Empty when the trail does not lead that far."""
-        if not self._trail:
-            return []
-        crumbs = np.array(self._trail)
-        near = 1.5 * self.config.hospital.trail_spacing
-        points, i = [], len(crumbs) - 1
-        while i > 0:
-            close = np.flatnonzero(np.hypot(*(crumbs[:i] - crumbs[i]).T) < near)
-            i = int(close[0]) if len(close) else i - 1
-            points.append(crumbs[i])
-            if np.hypot(*(crumbs[i] - here)) >= distance:
-                return points
-        return []
 
     _hospital_modes = {
         Mode.PP_MODE_PLAN: _plan,
@@ -516,10 +429,3 @@ class PathPlanner:
             (exit_.open_end and along > exit_.length_seen + self.escape.past_end)
             or geo.beside_nothing(exit_, points, along, self.escape.past_end))
         world.planner_status = Status.STATE_DONE if past else Status.STATE_BUSY
-
-
-def geo_free(points: np.ndarray, direction: np.ndarray, margin: float, cap: float) -> float:
-    """How far the footprint, grown by `margin`, may translate along a unit direction
-    (robot frame) before it meets one of the points, capped at `cap` (as far as the points
-    are known to reach)."""
-    return min(cap, free_distance(points, direction, FOOTPRINT_HALF_X + margin, FOOTPRINT_HALF_Y + margin))

@@ -67,6 +67,7 @@ class PathPlanner:
         self._explore: Pose | None = None
         self._scans = 0
         self._exit: Exit | None = None
+        self._visit_poses: dict[int, tuple[np.ndarray, float]] = {}   # cabinet -> its visit pose (fixed by the map)
 
     def step(self, world: WorldModel) -> None:
         mode = world.planner_mode
@@ -101,6 +102,7 @@ class PathPlanner:
         self.graph = Graph(roadmap, world.global_map.wall_segments(), self.config.roadmap.clearance,
                            START_REACH_LINKS * self.config.roadmap.max_link_length)
         world.roadmap = roadmap
+        self._visit_poses = {}
 
     def _break_shut_doors(self, world: WorldModel) -> None:
         """Break the links through every doorway seen shut, except a doorway of the map not yet
@@ -241,7 +243,11 @@ class PathPlanner:
         end = None
         if points and cabinet is not None and self._route:
             # stand in the visit square facing the front, far enough out to turn
-            xy, end = cabinet_visit_pose(world.global_map, cabinet, self.config.hospital.visit_depth)
+            if cabinet not in self._visit_poses:   # the path is published every tick; the pose is the map's
+                self._visit_poses[cabinet] = cabinet_visit_pose(world.global_map, cabinet,
+                                                                self.config.hospital.visit_depth)
+            xy, end = self._visit_poses[cabinet]
+            xy = xy.copy()
             points[-1] = xy
         legs = np.diff(np.vstack([[pose.x, pose.y], *points]), axis=0) if points else np.zeros((0, 2))
         free = len(points) - (1 if end is not None else 0)       # the legs whose heading is ours to choose

@@ -29,6 +29,14 @@ def test_plan_names_every_run_and_makes_every_fifth_hospital_a_2019_variant(tmp_
     assert len({s.run for s in specs}) == len(specs)
 
 
+def test_the_2019_variants_take_turns():
+    # every fifth hospital is a variant of the 2019 map: five in a row are the five variants
+    # (seed % 5 had picked the same one, "2019-rotated", for every run of a campaign)
+    specs = [s for s in runs.plan(0, 25, []) if s.family == "hospital_2019"]
+    drawn = [runs.world_of(s)[3]["variant"] for s in specs]
+    assert sorted(drawn) == sorted(hospital_2019_variants())
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_a_randomized_hospital_keeps_every_requested_cabinet_reachable(seed):
     base = generate_hospital(seed) if seed % 3 else hospital_2019_variants()["2019-no-nodes"]

@@ -59,7 +59,9 @@ def world_of(spec: RunSpec) -> tuple[dict, str, list[int], dict]:
     elif spec.family == "hospital_2019":
         from sim.variants import hospital_2019_variants
         variants = hospital_2019_variants()
-        name = sorted(variants)[spec.seed % len(variants)]
+        # the variant family's seeds are VARIANT_SHARE apart (every fifth hospital): step through
+        # the variants with them (seed % 5 would pick the same variant every time)
+        name = sorted(variants)[(spec.seed // VARIANT_SHARE) % len(variants)]
         base = variants[name]
     else:
         base = check_world_file(spec.source)

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from emc.geometry import wrap_angle
 from emc.planner.free_roadmap import ClearanceMap, raster_links_clear
 from emc.planner.roadmap import min_segment_distance
 from emc.segments import segment_distance
@@ -98,10 +99,6 @@ def cruise_heading(here: np.ndarray, goal: np.ndarray, final: float, speed: floa
     if distance < 1e-9:
         return final
     way = math.atan2(d[1], d[0])
-    diagonal = min((way - offset, way + offset), key=lambda h: abs(_wrap(final - h)))
-    rest = abs(_wrap(final - diagonal))
-    return float(_wrap(diagonal)) if distance / speed > rest / turn_rate + slack else final
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+    diagonal = min((way - offset, way + offset), key=lambda h: abs(wrap_angle(final - h)))
+    rest = abs(wrap_angle(final - diagonal))
+    return float(wrap_angle(diagonal)) if distance / speed > rest / turn_rate + slack else final

@@ -176,6 +176,7 @@ class DriveConfig:
     blocked_time: float = rng(0.0, 3600.0, lo_open=True)
     blocked_progress: float = rng(0.0, 10.0)
     target_clearance: float = rng(0.0, 10.0)
+    occupied_time: float = rng(0.0, 60.0)
 
 
 @dataclass(frozen=True)
@@ -210,9 +211,11 @@ class HospitalConfig:
     door_request_margin: float = rng(0.0, 1.0, lo_open=True)
     door_wait: float = rng(0.0, 600.0, lo_open=True)
     door_request_cost: float = rng(0.0, 1000.0, lo_open=True)
+    door_open_chance: float = rng(0.0, 1.0)
     shortcut_nodes: int = rng(1, 1000)
     shortcut_clearance: float = rng(0.0, 2.0, lo_open=True)
     shortcut_every: int = rng(1, 1000)
+    cut_step: float = rng(0.0, 10.0, lo_open=True)
     heading_horizon: int = rng(1, 10000)
     cruise_slack: float = rng(0.0, 60.0)
     same_block_distance: float = rng(0.0, 10.0, lo_open=True)

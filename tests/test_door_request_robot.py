@@ -9,6 +9,7 @@ import numpy as np
 
 from emc.config import load_config
 from emc.geometry import Pose
+from emc.planner.door_toll import door_toll
 from emc.planner.path_planner import PathPlanner
 from emc.tasks.hospital import HospitalTaskManager
 from emc.world_model import Mode, Status
@@ -96,7 +97,11 @@ def test_a_doorway_still_to_be_asked_costs_a_toll_and_loses_it_once_asked():
     planner, world = PathPlanner(CONFIG), world_at(Pose(3.3, 3.0, math.pi / 2), cabinet=2)
     world.shut_doors = {3}
     step(planner, world, Mode.PP_MODE_PLAN)
-    assert planner.graph.toll == {3: CONFIG.hospital.door_request_cost}
+    goal = planner.graph.roadmap.cabinet_nodes[2]
+    h = CONFIG.hospital
+    toll = door_toll(planner.graph, 3, goal, h.door_open_chance, h.door_request_cost)
+    assert planner.graph.toll == {3: toll}
+    assert toll > h.door_request_cost                                # there is a way round: the bet costs more
     assert not planner.graph.broken                                  # not broken: it may open
     world.doors_requested[3] = 0.0
     world.doors_refused.add(3)

@@ -95,12 +95,44 @@ def test_no_progress_for_the_blocked_time_is_an_error():
     assert status == Status.STATE_ERROR
 
 
-def test_a_target_inside_an_obstacle_is_an_error():
+def test_a_destination_inside_an_obstacle_is_an_error_at_once():
     drive = DriveController(CONFIG.drive, CONFIG.robot)
     box = np.array([[0.5, 0.0], [0.52, 0.05], [0.48, -0.05]])
     w = world_at(Pose(0.5, 0.0, 0.0), points=box)
     drive.step(w)
     assert w.drive_status == Status.STATE_ERROR and w.command.vx == 0.0
+
+
+def _waypoint_world(points: np.ndarray, time: float) -> WorldModel:
+    """The target a waypoint on the way (the destination 2 m further on)."""
+    w = world_at(Pose(0.5, 0.0, 0.0), points=points)
+    w.destination = Pose(2.5, 0.0, 0.0)
+    w.time = time
+    return w
+
+
+def test_a_waypoint_inside_an_obstacle_for_the_occupied_time_is_an_error():
+    drive = DriveController(CONFIG.drive, CONFIG.robot)
+    box = np.array([[0.5, 0.0], [0.52, 0.05], [0.48, -0.05]])
+    statuses = []
+    for tick in range(int(CONFIG.drive.occupied_time * 20) + 1):
+        w = _waypoint_world(box, tick / 20)
+        drive.step(w)
+        statuses.append(w.drive_status)
+    # a person walking on ahead clears the spot within a moment: not an error at once
+    assert Status.STATE_ERROR not in statuses[:-1]
+    assert statuses[-1] == Status.STATE_ERROR and w.command.vx == 0.0
+
+
+def test_a_waypoint_cleared_before_the_occupied_time_is_no_error():
+    drive = DriveController(CONFIG.drive, CONFIG.robot)
+    box = np.array([[0.5, 0.0], [0.52, 0.05], [0.48, -0.05]])
+    n = int(CONFIG.drive.occupied_time * 20)
+    for tick in range(2 * n):
+        points = box if tick < n - 2 else box + np.array([1.5, 0.3])     # walked on, out of the way
+        w = _waypoint_world(points, tick / 20)
+        drive.step(w)
+        assert w.drive_status != Status.STATE_ERROR
 
 
 def test_idle_stops():

@@ -13,7 +13,7 @@ from emc.map.twin import heightmap_twin
 from sim.hospital_gen import generate_hospital
 
 CONFIG = load_config()
-SEED = 5            # 10.6 m x 11.8 m, 250 faces, a request door on the way, five cabinet visits
+SEED = 5            # 10.6 m x 11.8 m, 250 faces, a shut and a request door on the way, five visits
 MAX_POS_ERR = 0.08  # m: the bound on the worst localisation error
 
 
@@ -36,8 +36,10 @@ def test_a_generated_hospital_is_won_with_one_fit(generated):
     data, order = generated
     trial = _run(data, order, f"generated {SEED}")
     assert trial.model.fit_searches == 1, "tracking was lost: align fell back to a search"
-    # its request door was asked from in front, once, and opened
-    assert [d["door"] is not None for d in trial.report["door_requests"]] == [True]
+    # every doorway seen shut on the way is a bet (planner/door_toll.py): shut door 0 was asked
+    # once and stayed shut, request door 5 was asked once, from in front, and opened
+    assert [d["door"] for d in trial.report["door_requests"]] == [None, 5]
+    assert set(trial.model.doors_requested) == {0, 5} and trial.model.doors_refused == {0}
 
 
 def test_its_heightmap_import_wins_as_its_json_does(generated, tmp_path):

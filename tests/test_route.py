@@ -8,7 +8,7 @@ import pytest
 
 from emc.planner.free_roadmap import clearance_map
 from emc.geometry import wrap_angle
-from emc.planner.route import cruise_heading, door_in_front, straight_reach
+from emc.planner.route import cruise_heading, door_in_front, points_along, straight_reach, way_crosses
 
 # an L of 1.6 m corridors: along y = 0..1.6 from x = 0 to 6, then up x = 4.4..6 to y = 6
 L_WALLS = np.array([[[0, 0], [6, 0]], [[6, 0], [6, 6]], [[6, 6], [4.4, 6]], [[4.4, 6], [4.4, 1.6]],
@@ -75,3 +75,21 @@ def test_the_last_leg_is_driven_on_the_diagonal_nearest_the_cabinet_until_it_is_
                           diagonal) != facing_west
     assert cruise_heading(np.array((0.0, switch - 0.01)), np.zeros(2), facing_west, speed, rate, slack,
                           diagonal) == facing_west
+
+
+def test_points_along_spreads_each_leg_and_ends_on_its_node():
+    points, legs, is_end = points_along(np.array([0.0, 0.0]), np.array([[1.0, 0.0], [1.0, 0.25]]), 0.3)
+    # leg 0 (1 m): 3 inner points at 0.25 m spacing, then its end; leg 1 (0.25 m): only its end
+    np.testing.assert_allclose(points, [[0.25, 0], [0.5, 0], [0.75, 0], [1, 0], [1, 0.25]])
+    assert legs.tolist() == [0, 0, 0, 0, 1] and is_end.tolist() == [False, False, False, True, True]
+    empty, _, _ = points_along(np.zeros(2), np.zeros((0, 2)), 0.1)
+    assert empty.shape == (0, 2)
+
+
+def test_way_crosses_a_segment_only_when_a_leg_does():
+    way = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])
+    across_second_leg = np.array([[[1.5, 1.0], [2.5, 1.0]]])
+    beside = np.array([[[0.5, 0.5], [1.5, 0.5]]])
+    assert way_crosses(way, across_second_leg)
+    assert not way_crosses(way, beside)
+    assert not way_crosses(way[:1], across_second_leg)      # a single point is no way

@@ -30,6 +30,7 @@ SWEEP_FALLBACKS = ((1.0, True), (1.0, False), (0.5, False), (0.25, False), (0.0,
 NEW_TARGET = 0.5  # m, or rad of heading: a target this far from the last one is a new one (progress afresh)
 BLIND_GAP_CAP = 0.15  # rad: a point remembered in the blind sector stands for the beams of at most this angle
 COMMIT_SLACK = 0.5  # s: a blind robot turns to the heading asked for this long before it could still make it
+OCCUPIED_REACH = 0.7  # m: a target nearer than this is checked for laser points on it (farther, the laser's view of it may change)
 
 
 class DriveController:
@@ -41,6 +42,7 @@ class DriveController:
         self._best_time = 0.0
         self._target_now: Pose | None = None   # the target of this tick
         self._committed: Pose | None = None    # the target the robot turns to the heading of, blind or not
+        self._occupied_since: float | None = None  # since when the target has had laser points on it
 
     def step(self, world: WorldModel) -> None:
         if world.drive_mode not in (Mode.MODE_EXECUTE, Mode.DC_MODE_SQUEEZE) or world.next_node is None:
@@ -66,7 +68,7 @@ class DriveController:
             world.command = ZERO_TWIST
             world.drive_status = Status.STATE_DONE
             return
-        if self._blocked(world, target, distance + abs(heading_error) * HALF_Y, rel):
+        if self._blocked(world, target, distance + abs(heading_error) * HALF_Y, rel, final):
             world.command = ZERO_TWIST
             world.drive_status = Status.STATE_ERROR
             return
@@ -165,8 +167,9 @@ class DriveController:
                 return Twist(float(v[0]), float(v[1]), t)
         return ZERO_TWIST
 
-    def _blocked(self, world: WorldModel, target: Pose, remaining: float, rel: Pose) -> bool:
-        """No progress towards this target for blocked_time, or the target is occupied."""
+    def _blocked(self, world: WorldModel, target: Pose, remaining: float, rel: Pose, final: bool) -> bool:
+        """No progress towards this target for blocked_time, or the target is occupied: the
+        destination at once, a waypoint on the way once it has been for occupied_time."""
         if self._target is None or not _same_target(self._target, target):  # a new target, not a moving one
             self._target, self._best, self._best_time = target, remaining, world.time
         if remaining < self._best - self.config.blocked_progress:
@@ -174,10 +177,21 @@ class DriveController:
         if world.time - self._best_time > self.config.blocked_time:
             return True
         points = world.proximity
-        if len(points) and math.hypot(rel.x, rel.y) < 0.7:
+        occupied = False
+        if len(points) and math.hypot(rel.x, rel.y) < OCCUPIED_REACH:
             near = np.hypot(points[:, 0] - rel.x, points[:, 1] - rel.y)
-            return bool(np.any(near < self.config.target_clearance))
-        return False
+            occupied = bool(np.any(near < self.config.target_clearance))
+        # a person walking on ahead clears a waypoint within a moment; a box stays on it. The
+        # destination is where the robot must stop: driving on towards it while it is occupied
+        # only takes the robot closer to what is there (where it may not turn any more)
+        if not occupied:
+            self._occupied_since = None
+            return False
+        if final:
+            return True
+        if self._occupied_since is None:
+            self._occupied_since = world.time
+        return world.time - self._occupied_since >= self.config.occupied_time
 
 
 def _same_target(a: Pose, b: Pose) -> bool:

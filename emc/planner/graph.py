@@ -116,16 +116,10 @@ class Graph:
         first, _ = self.start_links(start)
         if len(first) == 0:
             return None
-        use = np.array([_pair(i, j) not in self.broken for i, j in self.links], dtype=bool) \
-            if self.broken else np.ones(len(self.links), dtype=bool)
+        use, length = self._usable()
         s = n                                             # the temporary start's index
         rows = np.concatenate([self.links[use, 0], np.full(len(first), s)])
         cols = np.concatenate([self.links[use, 1], first])
-        length = self._length
-        if self.toll:
-            length = length.copy()
-            for door, extra in self.toll.items():
-                length[self.roadmap.door_links.get(door, [])] += extra
         w = np.concatenate([length[use], np.linalg.norm(self.nodes[first] - start, axis=1)])
         graph = coo_matrix((np.maximum(w, MIN_WEIGHT), (rows, cols)), shape=(n + 1, n + 1)).tocsr()
         dist, pred = dijkstra(graph, directed=False, indices=s, return_predecessors=True)
@@ -137,6 +131,31 @@ class Graph:
             path.append(k)
             k = int(pred[k])
         return path[::-1]
+
+    def _usable(self, without_doors: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
+        """Which links a plan may use (not broken, not through `without_doors`) and every
+        link's cost: its length plus its doorway's toll."""
+        use = np.array([_pair(i, j) not in self.broken for i, j in self.links], dtype=bool) \
+            if self.broken else np.ones(len(self.links), dtype=bool)
+        for door in without_doors:
+            use[self.roadmap.door_links.get(int(door), [])] = False
+        length = self._length
+        if self.toll:
+            length = length.copy()
+            for door, extra in self.toll.items():
+                length[self.roadmap.door_links.get(door, [])] += extra
+        return use, length
+
+    def distances_to(self, goal_node: int, without_doors: tuple[int, ...] = ()) -> np.ndarray:
+        """Every node's cost (metres, tolls included) to goal_node over the usable links, with
+        the links through `without_doors` left out too; inf where there is no way."""
+        n = len(self.nodes)
+        if not 0 <= int(goal_node) < n:
+            raise IndexError(f"goal node {goal_node} does not exist ({n} nodes)")
+        use, length = self._usable(without_doors)
+        graph = coo_matrix((np.maximum(length[use], MIN_WEIGHT), (self.links[use, 0], self.links[use, 1])),
+                           shape=(n, n)).tocsr()
+        return dijkstra(graph, directed=False, indices=int(goal_node))
 
     def path_length(self, path: list[int] | None, start_xy: np.ndarray) -> float:
         """Metres from start_xy through the path's nodes; inf for no path."""

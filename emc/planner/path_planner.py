@@ -5,7 +5,8 @@ Targets are poses in the frame the robot knows itself in: the global map once fi
 else the zero frame (odometry).
 
 Both challenges:
-- PP_MODE_ROTATE: turn on the spot; STATE_DONE once `scan_turn` radians are turned.
+- PP_MODE_ROTATE: turn on the spot; STATE_DONE once `scan_turn` radians are turned, STATE_ERROR
+  when the drive cannot turn (something beside the robot).
 - PP_MODE_EXPLORE: drive to another spot (of the room, or of the start area); STATE_DONE there.
 Escape room (the seed's "Drive_to_door" and "Drive_to_exit"):
 - PP_MODE_DRIVE_TO_DOOR: line up on the axis of the best open door, without stopping;
@@ -31,15 +32,15 @@ import numpy as np
 
 from emc.config import Config
 from emc.geometry import Pose, wrap_angle
-from emc.perceptor.types import Exit
 from emc.planner import escape as geo
+from emc.planner.door_toll import door_toll
+from emc.planner.escape_legs import EscapeLegs
 from emc.planner.give_way import detour_points
 from emc.planner.graph import Graph
 from emc.planner.roadmap import build_roadmap, cabinet_visit_pose, in_visit_square
-from emc.planner.route import cruise_heading, diagonal_headings, door_in_front, straight_reach
+from emc.planner.route import cruise_heading, diagonal_headings, door_in_front, points_along, straight_reach, way_crosses
 from emc.world_model import Mode, Status, WorldModel
 
-CARROT_LEAD = 0.6  # m ahead on the corridor axis
 ROTATE_LEAD = 1.0  # rad: the rotate target stays this far ahead, so the turn goes at full rate
 
 
@@ -66,8 +67,11 @@ class PathPlanner:
         self._last_heading: float | None = None
         self._explore: Pose | None = None
         self._scans = 0
-        self._exit: Exit | None = None
+        self.escape_legs = EscapeLegs(config.escape)
         self._visit_poses: dict[int, tuple[np.ndarray, float]] = {}   # cabinet -> its visit pose (fixed by the map)
+        self._pending_doors: frozenset[int] = frozenset()   # doorways seen shut that may still be asked
+        self._cut: tuple[list[int], int, np.ndarray] | None = None   # (route, index, point): _cut_point
+        self._tolled_doors: frozenset[int] = frozenset()    # ... every one that was when a route was planned
 
     def step(self, world: WorldModel) -> None:
         mode = world.planner_mode
@@ -87,9 +91,9 @@ class PathPlanner:
         elif mode == Mode.PP_MODE_EXPLORE:
             self._explore_step(world, pose, entered)
         elif mode == Mode.PP_MODE_DRIVE_TO_DOOR:
-            self._drive_to_door(world, pose)
+            self.escape_legs.drive_to_door(world, pose)
         elif mode == Mode.PP_MODE_DRIVE_TO_EXIT:
-            self._drive_to_exit(world, pose)
+            self.escape_legs.drive_to_exit(world, pose)
         else:  # MODE_IDLE, MODE_DISABLE
             world.next_node = None
             world.destination = None
@@ -113,11 +117,11 @@ class PathPlanner:
             self.graph.shut_doorway(door)
         for door in self.graph.shut - world.shut_doors:
             self.graph.open_doorway(door)
-        # a doorway still to be asked costs the stop, the wait and maybe the way back: a plan
-        # goes through it only when going round is longer than that
-        pending = askable - {world.door_ahead}
-        for door in set(self.graph.toll) | pending:
-            self.graph.set_toll(door, self.config.hospital.door_request_cost if door in pending else None)
+        # a doorway still to be asked is a bet (door_toll.py): its toll is set when a route is
+        # planned, and a route planned before it was seen shut is planned again
+        self._pending_doors = frozenset(askable - {world.door_ahead})
+        for door in set(self.graph.toll) - self._pending_doors:
+            self.graph.set_toll(door, None)
         world.broken_links = set(self.graph.broken)
 
     @staticmethod
@@ -148,17 +152,33 @@ class PathPlanner:
         if world.current_cabinet is None:
             return None
         goal = self.graph.roadmap.cabinet_nodes[world.current_cabinet]
+        h = self.config.hospital
+        for door in sorted(self._pending_doors):
+            self.graph.set_toll(door, door_toll(self.graph, door, goal, h.door_open_chance, h.door_request_cost))
+        self._tolled_doors = self._tolled_doors | self._pending_doors
         return self.graph.plan(np.array((pose.x, pose.y)), goal)
 
     def _uses_broken_link(self) -> bool:
         route = ([self._from_node] if self._from_node is not None else []) + self._route[self._index:]
         return any((min(a, b), max(a, b)) in self.graph.broken for a, b in zip(route, route[1:]))
 
+    def _newly_shut_ahead(self, world: WorldModel, pose: Pose) -> bool:
+        """A doorway seen shut (not yet asked) since the route was planned, and the way ahead
+        crosses it: its toll is not in the plan. Only new ones count: a doorway that the
+        laser sees shut one scan and open the next (at a slant, past a person) must not swing
+        the route to and fro."""
+        new = self._pending_doors - self._tolled_doors
+        if not new:
+            return False
+        way = np.vstack([[pose.x, pose.y], self.graph.roadmap.nodes[self._route[self._index:]]])
+        return way_crosses(way, world.global_map.door_segments()[sorted(new)])
+
     def _follow(self, world: WorldModel, pose: Pose) -> None:
         if not self._route:
             world.planner_status = Status.STATE_ERROR
             return
-        if self._uses_broken_link():  # a shut doorway was seen on the way: replan from here
+        if self._uses_broken_link() or self._newly_shut_ahead(world, pose):
+            # a shut doorway was seen on the way (gone round, or to be asked): replan from here
             route = self._route_to_cabinet(world, pose)
             if route is None:
                 world.planner_status = Status.STATE_ERROR
@@ -166,6 +186,8 @@ class PathPlanner:
             self._route, self._index, self._from_node = route, 0, None
         here = np.array((pose.x, pose.y))
         last = len(self._route) - 1
+        if self._cut_point() is not None and np.hypot(*(self._cut_point() - here)) < self.config.hospital.pass_radius:
+            self._cut = None
         while self._index < last and np.hypot(*(self.graph.roadmap.nodes[self._route[self._index]] - here)) \
                 < self.config.hospital.pass_radius:
             self._from_node = self._route[self._index]
@@ -185,21 +207,45 @@ class PathPlanner:
             world.planner_status = Status.STATE_BUSY
 
     def _shortcut(self, here: np.ndarray) -> None:
-        """Head for the farthest of the next `shortcut_nodes` nodes of the route that the robot
-        can drive to straight (route.straight_reach): a route over a grid of nodes becomes a
-        few straight legs, each driven at full speed on the diagonal, instead of a zig-zag."""
+        """Head for the farthest point of the route ahead, over its next `shortcut_nodes` legs,
+        that the robot can drive to straight (route.straight_reach): a node, or a point partway
+        along a leg (every `cut_step`). A route over a grid of nodes becomes a few straight
+        legs, each driven at full speed on the diagonal, instead of a zig-zag; and round a
+        corner or through a doorway the point to head for moves on along the leg beyond as
+        the robot comes round (every shortcut_every steps), so that the way hugs the corner
+        and the doorway's near jamb as closely as shortcut_clearance lets it, instead of going
+        through the doorway's middle and the nodes in front of it. Nothing in reach: the
+        target stays as it is."""
         cmap = self.graph.roadmap.clearance
         last = len(self._route) - 1
         if cmap is None or self._index >= last:
             return
-        ahead = np.arange(self._index + 1, min(last, self._index + self.config.hospital.shortcut_nodes) + 1)
+        h = self.config.hospital
+        nodes = self.graph.roadmap.nodes
+        cut = self._cut_point()
+        start = cut if cut is not None else nodes[self._route[self._index]]
+        first = self._index if cut is not None else self._index + 1
+        legs = np.arange(first, min(last, self._index + h.shortcut_nodes) + 1)
+        points, leg, is_node = points_along(start, nodes[[self._route[j] for j in legs]], h.cut_step)
+        if not len(points):
+            return
         seen = self.graph.obstacles()[len(self.graph.walls):]   # never cut across what blocked the way
-        reach = straight_reach(cmap, here, self.graph.roadmap.nodes[[self._route[k] for k in ahead]],
-                               self.config.hospital.shortcut_clearance, seen)
-        if reach > 0:
-            k = int(ahead[reach - 1])
-            self._from_node = self._route[k - 1]
-            self._index = k
+        reach = straight_reach(cmap, here, points, h.shortcut_clearance, seen)
+        if reach == 0:
+            return
+        k = reach - 1
+        j = int(legs[leg[k]])
+        self._index, self._from_node = j, self._route[j - 1]
+        self._cut = None if is_node[k] else (self._route, j, points[k])
+
+    def _cut_point(self) -> np.ndarray | None:
+        """The point partway along the leg to the next node that the robot heads for instead
+        of the leg's start (_shortcut), while the route and the next node are still those it
+        was found for."""
+        if self._cut is None:
+            return None
+        route, index, point = self._cut
+        return point if route is self._route and index == self._index else None
 
     def _arrived(self, target: Pose | None, pose: Pose) -> bool:
         """At the final pose, by the drive controller's own tolerances (its status may still
@@ -240,6 +286,9 @@ class PathPlanner:
         nodes = self.graph.roadmap.nodes
         cabinet = world.current_cabinet
         points = [nodes[node] for node in self._route[self._index:]]
+        cut = self._cut_point()
+        if cut is not None:
+            points.insert(0, cut)
         end = None
         if points and cabinet is not None and self._route:
             # stand in the visit square facing the front, far enough out to turn
@@ -369,7 +418,12 @@ class PathPlanner:
         world.next_node = Pose(pose.x, pose.y, float(wrap_angle(pose.a + ROTATE_LEAD)))
         world.destination = world.next_node
         world.path = []
-        world.planner_status = Status.STATE_DONE if self._turned >= self.escape.scan_turn else Status.STATE_BUSY
+        if self._turned >= self.escape.scan_turn:
+            world.planner_status = Status.STATE_DONE
+        elif world.drive_status == Status.STATE_ERROR and not entered:
+            world.planner_status = Status.STATE_ERROR    # something beside the robot keeps it from turning
+        else:
+            world.planner_status = Status.STATE_BUSY
 
     def _explore_step(self, world: WorldModel, pose: Pose, entered: bool) -> None:
         if world.map_pose is not None:  # on the map: explore means giving way
@@ -389,49 +443,3 @@ class PathPlanner:
             world.planner_status = Status.STATE_ERROR
         else:
             world.planner_status = Status.STATE_BUSY
-
-    def _current_exit(self, world: WorldModel) -> Exit | None:
-        local = world.local_map
-        if local is not None and local.exit is not None:
-            self._exit = local.exit
-        return self._exit
-
-    def _drive_to_door(self, world: WorldModel, pose: Pose) -> None:
-        local = world.local_map
-        if local is None or local.exit is None:  # the door is gone: it was none
-            self._exit = None
-            world.planner_status = Status.STATE_ERROR
-            return
-        exit_ = self._current_exit(world)
-        margin = self.escape.corridor_margin
-        approach = geo.approach_point(exit_, self.escape.approach_distance, margin)
-        beyond = geo.exit_target(exit_, self.escape.past_end, margin)
-        along, lateral = geo.along_axis(exit_, np.array((pose.x, pose.y)))
-        heading_ok = abs(float(wrap_angle(approach.a - pose.a))) < 0.3
-        lined_up = (-self.escape.approach_distance - self.escape.pass_radius <= along
-                    and abs(lateral) < min(0.1, exit_.width / 4) and heading_ok)
-        world.next_node = approach
-        world.destination = beyond
-        world.path = [approach, beyond]
-        world.planner_status = Status.STATE_DONE if lined_up else Status.STATE_BUSY
-
-    def _drive_to_exit(self, world: WorldModel, pose: Pose) -> None:
-        exit_ = self._current_exit(world)
-        if exit_ is None:
-            world.planner_status = Status.STATE_ERROR
-            return
-        here = np.array((pose.x, pose.y))
-        along, _ = geo.along_axis(exit_, here)
-        heading = geo.corridor_heading(exit_, self.escape.corridor_margin)
-        # a carrot on the axis ahead pulls the robot onto the centre line at once; the
-        # destination moves on ahead of it, so the robot never slows down in the corridor
-        carrot = exit_.entrance + exit_.axis * (max(along, 0.0) + CARROT_LEAD)
-        far = exit_.entrance + exit_.axis * (max(along, 0.0) + CARROT_LEAD + 2.0)
-        world.next_node = Pose(float(carrot[0]), float(carrot[1]), heading)
-        world.destination = Pose(float(far[0]), float(far[1]), heading)
-        world.path = [world.next_node, world.destination]
-        points = pose.transform_points(world.proximity) if len(world.proximity) else np.empty((0, 2))
-        past = along > self.escape.approach_distance and (
-            (exit_.open_end and along > exit_.length_seen + self.escape.past_end)
-            or geo.beside_nothing(exit_, points, along, self.escape.past_end))
-        world.planner_status = Status.STATE_DONE if past else Status.STATE_BUSY

@@ -1,7 +1,8 @@
 """What the path planner asks of the way ahead while it follows a route, as pure functions:
-how far along the route can the robot drive straight (`straight_reach`), is it standing in
-front of a shut doorway that the route crosses next (`door_in_front`), and how should it head
-on each leg (`diagonal_headings`, `cruise_heading`)."""
+which points of the route to try heading for (`points_along`) and how far along them the robot
+can drive straight (`straight_reach`), is it standing in front of a shut doorway that the route
+crosses next (`door_in_front`), does the way cross any of some segments (`way_crosses`), and
+how should it head on each leg (`diagonal_headings`, `cruise_heading`)."""
 from __future__ import annotations
 
 import math
@@ -30,6 +31,35 @@ def straight_reach(cmap: ClearanceMap, here: np.ndarray, ahead: np.ndarray, clea
     if len(seen):
         clear &= min_segment_distance(starts, ahead, seen) > clearance
     return int(np.argmin(clear)) if not clear.all() else len(clear)
+
+
+def points_along(start: np.ndarray, ahead: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The points of the polyline start -> ahead[0] -> ahead[1] ... in order: every `step`
+    strictly inside each leg (evenly spread), then the leg's end. Returns the points (M, 2),
+    for each the index into `ahead` of the end of its leg, and whether it is that end."""
+    points, legs, is_end = [], [], []
+    a = np.asarray(start, dtype=float).reshape(2)
+    for j, b in enumerate(np.asarray(ahead, dtype=float).reshape(-1, 2)):
+        n = int(np.hypot(*(b - a)) // step)
+        if n > 0:
+            points.append(a + (b - a) * (np.arange(1, n + 1) / (n + 1))[:, None])
+            legs += [j] * n
+            is_end += [False] * n
+        points.append(b[None])
+        legs.append(j)
+        is_end.append(True)
+        a = b
+    if not points:
+        return np.zeros((0, 2)), np.zeros(0, dtype=int), np.zeros(0, dtype=bool)
+    return np.vstack(points), np.array(legs, dtype=int), np.array(is_end, dtype=bool)
+
+
+def way_crosses(way: np.ndarray, segments: np.ndarray) -> bool:
+    """Whether the polyline `way` (K, 2) crosses (or touches) any of the segments (S, 2, 2)."""
+    way = np.asarray(way, dtype=float).reshape(-1, 2)
+    if len(way) < 2 or len(segments) == 0:
+        return False
+    return any(segment_distance(way[:-1], way[1:], p0, p1).min() <= 0.0 for p0, p1 in segments)
 
 
 def door_in_front(here: np.ndarray, ahead: np.ndarray, doors: np.ndarray, candidates: list[int],

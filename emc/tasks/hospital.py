@@ -3,7 +3,8 @@
     phase       perceptor     planner              leaves when ...
     INIT        init          idle                 the zero pose is set                  → FIT
     FIT         fit           PP_MODE_ROTATE       a good, unique fit                    → PLAN
-                                                   a full turn without one               → FIT_MOVE (or ERROR)
+                                                   a full turn without one, or a turn
+                                                   something beside it blocks            → FIT_MOVE (or ERROR)
                                                    (the last turn takes a clearly better best)
     FIT_MOVE    fit           PP_MODE_EXPLORE      another spot of the start area        → FIT
     PLAN        execute       PP_MODE_PLAN         a path to the cabinet                 → FOLLOW
@@ -25,6 +26,10 @@
                                                    tracking is lost) fitted again round the
                                                    last estimate                         → PLAN
                                                    a full turn without a fit             → ERROR
+                                                   a turn something beside it blocks     → RELOCATE_MOVE
+    RELOCATE_MOVE fit         PP_MODE_EXPLORE      fitted again                          → PLAN
+                                                   another spot (nearby, by the local
+                                                   map), or none to be reached           → RELOCATE
     ERROR       idle          idle                 the last resort: stop, tell the operator
 
 The Relocate phase of the seed is PLAN, FOLLOW, BREAK and RESET together.
@@ -47,6 +52,7 @@ class HospitalTaskManager(TableTaskManager):
         self.config = config
         self.fit_turns = 0
         self.replans = 0
+        self.relocate_moves = 0      # moves to turn elsewhere while relocating (a blocked turn)
         phases = [
             Phase("INIT", Mode.MODE_INIT, I, I),
             Phase("FIT", Mode.PC_MODE_FIT, Mode.PP_MODE_ROTATE, E),
@@ -59,6 +65,7 @@ class HospitalTaskManager(TableTaskManager):
             Phase("REQUEST_DOOR", E, I, I),
             Phase("CABINET", E, I, I),
             Phase("RELOCATE", Mode.PC_MODE_FIT, Mode.PP_MODE_ROTATE, E),
+            Phase("RELOCATE_MOVE", Mode.PC_MODE_FIT, Mode.PP_MODE_EXPLORE, E),
             Phase("DONE", I, I, I, final="finished"),
             Phase("ERROR", I, I, I, final="gave_up"),
         ]
@@ -66,16 +73,27 @@ class HospitalTaskManager(TableTaskManager):
         planner_done = lambda w: w.planner_status == Status.STATE_DONE  # noqa: E731
         planner_error = lambda w: w.planner_status == Status.STATE_ERROR  # noqa: E731
         lost = lambda w: w.tracking_lost  # noqa: E731
+        # a turn is over when it is done, or when something beside the robot keeps it from turning
+        turn_over = lambda w: planner_done(w) or planner_error(w)  # noqa: E731
         transitions = [
             *(Transition(phase, lost, "RELOCATE", "tracking lost: stop and fit again")
               for phase in ("PLAN", "FOLLOW", "REQUEST_DOOR", "BREAK", "GIVE_WAY", "RESET")),
             Transition("RELOCATE", perceptor_done, "PLAN", "fitted on the map again"),
             Transition("RELOCATE", planner_done, "ERROR", "tracking lost, and no unique fit round the last estimate"),
+            Transition("RELOCATE", lambda w: planner_error(w) and self.relocate_moves >= config.max_fit_turns, "ERROR",
+                       "tracking lost, and something beside the robot keeps it from turning"),
+            Transition("RELOCATE", planner_error, "RELOCATE_MOVE",
+                       "something beside the robot keeps it from turning: move a little and turn again",
+                       self.count_relocate_move),
+            Transition("RELOCATE_MOVE", perceptor_done, "PLAN", "fitted on the map again"),
+            Transition("RELOCATE_MOVE", lambda w: w.planner_status in (Status.STATE_DONE, Status.STATE_ERROR),
+                       "RELOCATE", "moved"),
             Transition("INIT", perceptor_done, "FIT", "zero pose set", self.first_cabinet),
             Transition("FIT", perceptor_done, "PLAN", "fitted on the map"),
-            Transition("FIT", lambda w: planner_done(w) and self.fit_turns + 1 >= config.max_fit_turns, "ERROR",
+            Transition("FIT", lambda w: turn_over(w) and self.fit_turns + 1 >= config.max_fit_turns, "ERROR",
                        "no unique fit from any spot of the start area"),
-            Transition("FIT", planner_done, "FIT_MOVE", "a full turn without a unique fit", self.count_fit_turn),
+            Transition("FIT", turn_over, "FIT_MOVE", "a full turn (or as far as it could turn) without a unique fit",
+                       self.count_fit_turn),
             Transition("FIT_MOVE", perceptor_done, "PLAN", "fitted on the map"),
             Transition("FIT_MOVE", lambda w: w.planner_status in (Status.STATE_DONE, Status.STATE_ERROR), "FIT",
                        "at another spot"),
@@ -119,6 +137,9 @@ class HospitalTaskManager(TableTaskManager):
         self.fit_turns += 1
         # on the last turn the perceptor takes the better of two nearly alike poses rather than none
         world.fit_last_turn = self.fit_turns + 1 >= self.config.max_fit_turns
+
+    def count_relocate_move(self, world: WorldModel) -> None:
+        self.relocate_moves += 1
 
     def count_replan(self, world: WorldModel) -> None:
         self.replans += 1

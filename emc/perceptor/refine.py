@@ -14,8 +14,22 @@ from emc.perceptor.distance_field import OUTSIDE, DistanceField, _in_mask, _regi
 
 
 def _transform(points: np.ndarray, x: float, y: float, a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.column_stack((x + c * points[:, 0] - s * points[:, 1], y + s * points[:, 0] + c * points[:, 1]))
+    return _rotate(points, math.cos(a), math.sin(a), x, y)
+
+
+def _rotate(points: np.ndarray, c: float, s: float, x: float | None = None, y: float = 0.0) -> np.ndarray:
+    """points (N, 2) turned by the angle of cosine c and sine s, then moved by (x, y) when x is
+    given; filled column by column (np.column_stack costs more than the arithmetic on a few
+    hundred points)."""
+    px, py = points[:, 0], points[:, 1]
+    out = np.empty((len(points), 2))
+    if x is None:
+        out[:, 0] = c * px - s * py
+        out[:, 1] = s * px + c * py
+    else:
+        out[:, 0] = x + c * px - s * py
+        out[:, 1] = y + s * px + c * py
+    return out
 
 
 def _residuals(q: np.ndarray, dirs: np.ndarray, field: DistanceField, material: np.ndarray,
@@ -95,14 +109,16 @@ def refine(points: np.ndarray, field: DistanceField, initial: Pose, config: Loca
             reject = config.reject_tight
         c, s = math.cos(a), math.sin(a)
         q = _transform(pts, x, y, a)
-        dirs = np.column_stack((c * unit[:, 0] - s * unit[:, 1], s * unit[:, 0] + c * unit[:, 1]))
+        dirs = _rotate(unit, c, s)
         r, g = _residuals(q, dirs, field, material, config)
         size = np.abs(r)
         w = np.where(size < reject, k / np.maximum(size, k), 0.0)
         total = w.sum()
         if total < 3.0:
             break
-        jac = np.column_stack((g[:, 0], g[:, 1], g[:, 1] * (q[:, 0] - x) - g[:, 0] * (q[:, 1] - y)))
+        jac = np.empty((len(q), 3))
+        jac[:, :2] = g
+        jac[:, 2] = g[:, 1] * (q[:, 0] - x) - g[:, 0] * (q[:, 1] - y)
         jw = jac * w[:, None]
         hess = jw.T @ jac
         grad = jw.T @ r
@@ -124,7 +140,7 @@ def refine(points: np.ndarray, field: DistanceField, initial: Pose, config: Loca
             tight_from = it + 1    # roughly there: finish with the tight threshold
     c, s = math.cos(a), math.sin(a)
     q = _transform(pts, x, y, a)
-    dirs = np.column_stack((c * unit[:, 0] - s * unit[:, 1], s * unit[:, 0] + c * unit[:, 1]))
+    dirs = _rotate(unit, c, s)
     size = np.abs(_residuals(q, dirs, field, material, config)[0])
     inlier = size < config.inlier_distance
     share = float(inlier.mean())

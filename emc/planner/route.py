@@ -79,8 +79,9 @@ def door_in_front(here: np.ndarray, ahead: np.ndarray, doors: np.ndarray, candid
         rel = here - (p0 + p1) / 2
         across = abs(float(rel[0] * along_unit[1] - rel[1] * along_unit[0]))
         along = abs(float(rel @ along_unit))
-        crosses = segment_distance(legs[:-1], legs[1:], p0, p1).min() <= 0.0
-        if crosses and across <= reach and along <= max(width / 2 - margin, 0.0):
+        if across > reach or along > max(width / 2 - margin, 0.0):
+            continue           # not in front of it: the crossing need not be looked at
+        if segment_distance(legs[:-1], legs[1:], p0, p1).min() <= 0.0:
             return d
     return None
 

@@ -177,6 +177,7 @@ class DriveConfig:
     blocked_progress: float = rng(0.0, 10.0)
     target_clearance: float = rng(0.0, 10.0)
     occupied_time: float = rng(0.0, 60.0)
+    stuck_time: float = rng(0.0, 3600.0, lo_open=True)
 
 
 @dataclass(frozen=True)

@@ -128,11 +128,30 @@ def test_a_waypoint_cleared_before_the_occupied_time_is_no_error():
     drive = DriveController(CONFIG.drive, CONFIG.robot)
     box = np.array([[0.5, 0.0], [0.52, 0.05], [0.48, -0.05]])
     n = int(CONFIG.drive.occupied_time * 20)
+    pose = Pose()
     for tick in range(2 * n):
         points = box if tick < n - 2 else box + np.array([1.5, 0.3])     # walked on, out of the way
-        w = _waypoint_world(points, tick / 20)
+        w = _waypoint_world(points - np.array([pose.x, pose.y]), tick / 20)
+        w.pose = pose
+        w.next_node = Pose(0.5, 0.0, 0.0)
         drive.step(w)
         assert w.drive_status != Status.STATE_ERROR
+        c = w.command                                   # the robot does as it is told
+        pose = Pose(pose.x + c.vx / 20, pose.y + c.vy / 20, pose.a + c.va / 20)
+
+
+def test_standing_on_the_way_for_the_stuck_time_is_an_error():
+    # boxed in (a person waiting for the robot): held still by the guard, long before blocked_time
+    drive = DriveController(CONFIG.drive, CONFIG.robot)
+    wall = np.column_stack((np.full(40, 0.12), np.linspace(-0.5, 0.5, 40)))  # within the guard margin
+    statuses = []
+    for tick in range(int(CONFIG.drive.stuck_time * 20) + 1):
+        w = world_at(Pose(2.0, 0.0, 0.0), points=wall)
+        w.time = tick / 20
+        drive.step(w)
+        statuses.append(w.drive_status)
+    assert CONFIG.drive.stuck_time < CONFIG.drive.blocked_time
+    assert Status.STATE_ERROR not in statuses[:-1] and statuses[-1] == Status.STATE_ERROR
 
 
 def test_idle_stops():

@@ -3,7 +3,8 @@
 Modes: MODE_EXECUTE drives to `world.next_node` (a pose in the frame the robot knows
 itself in: the map once fitted, else the zero frame); MODE_IDLE and MODE_DISABLE stop.
 Status: STATE_DONE on arrival (0.1 m, 0.1 rad), STATE_BUSY on the way, STATE_ERROR when
-blocked (no progress for a while, or the target inside an obstacle) so that the planner
+blocked (no progress for blocked_time; standing, neither moved nor turned, for stuck_time;
+the destination inside an obstacle, or a waypoint for occupied_time) so that the planner
 and the task manager can react; STATE_BUSY, standing, while the scans are stale (world.scan_stale:
 no scan for longer than perceptor.max_scan_age, a laser dropout).
 
@@ -43,12 +44,13 @@ class DriveController:
         self._target_now: Pose | None = None   # the target of this tick
         self._committed: Pose | None = None    # the target the robot turns to the heading of, blind or not
         self._occupied_since: float | None = None  # since when the target has had laser points on it
+        self._still_from: tuple[float, float, float, float] | None = None  # (time, x, y, a) standing since
 
     def step(self, world: WorldModel) -> None:
         if world.drive_mode not in (Mode.MODE_EXECUTE, Mode.DC_MODE_SQUEEZE) or world.next_node is None:
             world.command = ZERO_TWIST
             world.drive_status = Status.STATE_DONE
-            self._target = None
+            self._target = self._still_from = None
             return
         if world.scan_stale:
             # no scan for a while (a dropout): the points carried along by odometry are too old
@@ -56,7 +58,7 @@ class DriveController:
             # starts afresh when scans come back)
             world.command = ZERO_TWIST
             world.drive_status = Status.STATE_BUSY
-            self._target = None
+            self._target = self._still_from = None
             return
         pose = world.map_pose if world.map_pose is not None else world.pose
         target = world.next_node
@@ -67,10 +69,12 @@ class DriveController:
         if final and distance < self.config.arrive_distance and abs(heading_error) < self.config.arrive_heading:
             world.command = ZERO_TWIST
             world.drive_status = Status.STATE_DONE
+            self._still_from = None
             return
         if self._blocked(world, target, distance + abs(heading_error) * HALF_Y, rel, final):
             world.command = ZERO_TWIST
             world.drive_status = Status.STATE_ERROR
+            self._still_from = None
             return
         self._target_now = target
         scan = world.laser
@@ -79,6 +83,18 @@ class DriveController:
         world.command = self.command(np.array((rel.x, rel.y)), heading_error, world.proximity, final, fov, increment,
                                      squeeze=world.drive_mode == Mode.DC_MODE_SQUEEZE)
         world.drive_status = Status.STATE_BUSY
+        # standing (neither moved nor turned by the blocked_progress of a while) on the way to a
+        # target: boxed in, by a person waiting for the robot as often as not. Say so well
+        # before blocked_time, which also waits out slow progress: the planner gives way
+        here = (world.time, pose.x, pose.y, pose.a)
+        if self._still_from is None or math.hypot(pose.x - self._still_from[1], pose.y - self._still_from[2]) \
+                > self.config.blocked_progress or abs(float(wrap_angle(pose.a - self._still_from[3]))) \
+                > self.config.blocked_progress:
+            self._still_from = here
+        elif world.time - self._still_from[0] >= self.config.stuck_time:
+            world.command = ZERO_TWIST
+            world.drive_status = Status.STATE_ERROR
+            self._still_from = here
 
     def command(self, target_xy: np.ndarray, heading_error: float, points: np.ndarray, final: bool,
                 fov: tuple[float, float] | None = None, increment: float = 0.0, squeeze: bool = False) -> Twist:

@@ -9,13 +9,22 @@ centimetres, not beams a few millimetres apart: each pushes for the beams it sta
 always stop before its footprint would touch a point: the field steers, the guard makes
 sure nothing is hit. Because the laser points and the footprint are in the robot frame,
 the guard also plays the command forward (`sweep_is_clear`): a turn while driving swings
-the corners, and only the whole motion says whether a corner meets a point.
+the corners, and only the whole motion says whether a corner meets a point. A robot already
+squeezed (a point within the margin) may move on only as far as no point comes closer than
+the closest is now, and only points of what squeezes it may come within the margin: sliding
+along a wall stays allowed, backing into a person behind while a box presses at the side
+does not (the faults campaign's one collision, h2019-00059 at a310d5e).
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+SAME_SURFACE = 0.05  # m: points chained this close are one surface (a wall slid along), farther apart another
 
 
 def footprint_clearance(points: np.ndarray, half_x: float, half_y: float) -> tuple[np.ndarray, np.ndarray]:
@@ -224,6 +233,25 @@ def sweep_is_clear(points: np.ndarray, velocity: np.ndarray, turn: float, horizo
         poses[k] = (x, y, a)
     c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
     dx, dy = near[None, :, 0] - poses[:, 0, None], near[None, :, 1] - poses[:, 1, None]
-    # the points as seen from each pose, and how close they come
-    later = float(_distance_to_box(c * dx + s * dy, -s * dx + c * dy, half_x, half_y).min())
-    return not (later < margin and later < closest - 1e-3)
+    # the points as seen from each pose, and how close each comes
+    each = _distance_to_box(c * dx + s * dy, -s * dx + c * dy, half_x, half_y).min(axis=0)
+    later = float(each.min())
+    if later >= margin:
+        return True
+    if later < closest - 1e-3:
+        return False
+    # squeezed already (a point within the margin): the motion may bring other points as close
+    # only if they belong to what squeezes it (the wall it slides along), not to something else
+    # (a person behind the robot while a box is at its side)
+    now = _distance_to_box(near[:, 0], near[:, 1], half_x, half_y)
+    if not np.any((now >= margin) & (each < margin)):
+        return True
+    inside = now < margin
+    if not inside.any():
+        return False
+    # one surface: points chained at most SAME_SURFACE apart
+    pairs = cKDTree(near).query_pairs(SAME_SURFACE, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(near), len(near)))
+    _, label = connected_components(graph, directed=False)
+    enter = (now >= margin) & (each < margin)
+    return bool(np.isin(label[enter], label[inside]).all())

@@ -35,20 +35,20 @@ from emc.geometry import Pose, wrap_angle
 from emc.planner import escape as geo
 from emc.planner.door_toll import door_toll
 from emc.planner.escape_legs import EscapeLegs
-from emc.planner.give_way import detour_points
+from emc.planner.blocked_modes import BlockedModes
 from emc.planner.graph import Graph
 from emc.planner.roadmap import build_roadmap, cabinet_visit_pose, in_visit_square
-from emc.planner.route import cruise_heading, diagonal_headings, door_in_front, points_along, straight_reach, way_crosses
+from emc.planner.route import (DIAGONAL, cruise_heading, diagonal_headings, door_in_front, points_along,
+                               straight_reach, way_crosses)
 from emc.world_model import Mode, Status, WorldModel
 
 ROTATE_LEAD = 1.0  # rad: the rotate target stays this far ahead, so the turn goes at full rate
 
 
-DIAGONAL = math.pi / 4  # travel at 45° to the heading: with per-axis caps, 0.71 m/s instead of 0.5
 START_REACH_LINKS = 2.0  # the robot links to roadmap nodes within this many max_link_lengths first
 
 
-class PathPlanner:
+class PathPlanner(BlockedModes):
     def __init__(self, config: Config):
         self.config = config
         self.escape = config.escape
@@ -316,97 +316,12 @@ class PathPlanner:
         world.next_node = poses[0] if poses else None
         world.destination = poses[-1] if poses else None
 
-    def _break_links(self, world: WorldModel, pose: Pose) -> None:
-        """The robot could not get past: break the link it was on, and any link through the
-        obstacle just ahead of it (the link to the next node when it came from the start spot).
-        STATE_ERROR when nothing new could be broken, or only links broken before on the way
-        to this cabinet (the links were reset since, and the robot came back to the same
-        blockage): the way is blocked by something that moves (a person waiting for the
-        robot), and the robot should give way instead."""
-        before = set(self.graph.broken)
-        if self._route:
-            target = self._route[self._index]
-            if self._from_node is not None and (min(self._from_node, target), max(self._from_node, target)) \
-                    not in self.graph.broken:
-                self.graph.break_link(self._from_node, target)
-            here = np.array((pose.x, pose.y))
-            ahead = self.graph.roadmap.nodes[target] - here
-            reach = min(float(np.hypot(*ahead)), self.config.hospital.block_reach)
-            if reach > 1e-6:
-                self.graph.break_links_crossing(here, here + ahead / np.hypot(*ahead) * reach)
-        newly = self.graph.broken - before
-        # nothing new, or all of it broken before on this leg, or blocked again where it was
-        # blocked before on this leg (the links differ as the robot heads for other nodes)
-        here = np.array((pose.x, pose.y))
-        again = newly <= self._leg_broken or any(
-            np.hypot(*(here - spot)) < self.config.hospital.same_block_distance for spot in self._leg_blocked)
-        self._leg_broken |= newly
-        self._leg_blocked.append(here)
-        world.broken_links = set(self.graph.broken)
-        world.planner_status = Status.STATE_ERROR if again else Status.STATE_DONE
-
-    def _reset_links(self, world: WorldModel, pose: Pose) -> None:
-        """Open every broken link again, but the doorways seen shut; when even that leaves
-        no path to the cabinet, forget those too (a person standing in a doorway looks like a
-        shut door). A shut door is not forgotten just because a person blocked the way
-        elsewhere: the robot would go and look at it again."""
-        self.graph.reset_links()
-        self._break_shut_doors(world)
-        if world.shut_doors and self._route_to_cabinet(world, pose) is None:
-            # forget the doors asked too: one that stayed shut may open when asked again from
-            # better in front of it
-            world.shut_doors = set()
-            world.doors_requested.clear()
-            world.doors_refused.clear()
-            self.graph.reset_links()
-        world.broken_links = set(self.graph.broken)
-        world.planner_status = Status.STATE_DONE
-
-    def _give_way(self, world: WorldModel, pose: Pose, entered: bool) -> None:
-        """Something that moves stands in the way (a person waits for the robot as the robot
-        waits for them): pass it on the side with room — first across, clear of what is
-        ahead, then along, past it — or, when it cannot be passed, go back along the trail,
-        or, with no trail to go back on, step aside."""
-        if entered or not self._detour:
-            self._detour, self._retreating = detour_points(pose, world.next_node, world.surroundings, self._trail,
-                                                           self.config)
-        here = np.array((pose.x, pose.y))
-        while len(self._detour) > 1 and np.hypot(*(self._detour[0] - here)) < self.config.hospital.pass_radius / 2:
-            self._detour.pop(0)
-        goal = self._detour[0]
-        travel = float(wrap_angle(math.atan2(*(goal - here)[::-1]) - DIAGONAL)) \
-            if np.hypot(*(goal - here)) > 0.2 else pose.a
-        # passing, the robot keeps facing the way it was going (what it passes stays in view);
-        # going back, it faces where it goes
-        heading = travel if self._retreating or len(self._detour) == 1 else pose.a
-        world.next_node = Pose(float(goal[0]), float(goal[1]), heading)
-        world.destination = Pose(float(self._detour[-1][0]), float(self._detour[-1][1]), world.next_node.a)
-        world.path = [Pose(float(p[0]), float(p[1]), world.next_node.a) for p in self._detour]
-        # the last waypoint is reached once the drive says it has arrived (its own tolerance:
-        # a planner asking for less than the drive settles to would wait for ever)
-        reached = len(self._detour) == 1 and (np.hypot(*(goal - here)) < 0.1
-                                               or (world.drive_status == Status.STATE_DONE and not entered))
-        if reached or (world.drive_status == Status.STATE_ERROR and not entered):
-            self._detour = []
-            world.planner_status = Status.STATE_DONE
-        else:
-            world.planner_status = Status.STATE_BUSY
-
-    def _extend_trail(self, pose: Pose) -> None:
-        """Drop a breadcrumb every trail_spacing metres driven on the map."""
-        here = np.array((pose.x, pose.y))
-        h = self.config.hospital
-        if not self._trail or np.hypot(*(here - self._trail[-1])) >= h.trail_spacing:
-            self._trail.append(here)
-            if len(self._trail) > h.trail_length:
-                self._trail.pop(0)
-
     _hospital_modes = {
         Mode.PP_MODE_PLAN: _plan,
         Mode.PP_MODE_FOLLOW: _follow,
         Mode.PP_MODE_NEXTNODE: _next_node,
-        Mode.PP_MODE_BREAKLINKS: _break_links,
-        Mode.PP_MODE_RESETLINKS: _reset_links,
+        Mode.PP_MODE_BREAKLINKS: BlockedModes._break_links,
+        Mode.PP_MODE_RESETLINKS: BlockedModes._reset_links,
     }
 
     # ------------------------------------------------------------------ escape modes

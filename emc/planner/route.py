@@ -14,6 +14,8 @@ from emc.planner.free_roadmap import ClearanceMap, raster_links_clear
 from emc.planner.roadmap import min_segment_distance
 from emc.segments import segment_distance
 
+DIAGONAL = math.pi / 4  # travel at 45° to the heading: with per-axis caps, 0.71 m/s instead of 0.5
+
 
 def straight_reach(cmap: ClearanceMap, here: np.ndarray, ahead: np.ndarray, clearance: float,
                    seen: np.ndarray) -> int:

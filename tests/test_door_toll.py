@@ -59,16 +59,22 @@ def test_computing_a_toll_leaves_the_graph_as_it_was():
     assert graph.toll == {0: 7.0, 1: 0.25} and not graph.broken
 
 
-def _planner_seeing_door_3_shut(pose: Pose, config=CONFIG) -> tuple[PathPlanner, WorldModel]:
+def _planned(pose: Pose, shut: set[int], config=CONFIG) -> tuple[PathPlanner, WorldModel]:
+    """A route to cabinet 0 on the 2019 map without its roadmap, planned at `pose` with the
+    doorways `shut` seen shut."""
     data = without_roadmap(json.loads(Path(HOSPITAL_2019).read_text()))
     world = WorldModel(cabinets_to_visit=[0], current_cabinet=0)
     world.global_map = parse_map(data, source="2019 without nodes", challenge="hospital")
     world.pose = world.map_pose = pose
-    world.shut_doors = {DOOR3}
+    world.shut_doors = set(shut)
     planner = PathPlanner(config)
     world.planner_mode = Mode.PP_MODE_PLAN
     planner.step(world)
     return planner, world
+
+
+def _planner_seeing_door_3_shut(pose: Pose, config=CONFIG) -> tuple[PathPlanner, WorldModel]:
+    return _planned(pose, {DOOR3}, config)
 
 
 def _through_door_3(planner: PathPlanner, pose: Pose) -> bool:
@@ -95,13 +101,8 @@ def test_a_door_likelier_to_open_is_asked_from_in_front_and_still_gone_round_fro
 
 
 def test_a_route_planned_before_the_doorway_was_seen_shut_is_planned_again():
-    data = without_roadmap(json.loads(Path(HOSPITAL_2019).read_text()))
-    world = WorldModel(cabinets_to_visit=[0], current_cabinet=0)
-    world.global_map = parse_map(data, source="2019 without nodes", challenge="hospital")
-    pose = world.pose = world.map_pose = Pose(5.47, 4.47, math.pi / 2)
-    planner = PathPlanner(CONFIG)
-    world.planner_mode = Mode.PP_MODE_PLAN
-    planner.step(world)
+    pose = Pose(5.47, 4.47, math.pi / 2)
+    planner, world = _planned(pose, set())
     assert _through_door_3(planner, pose)            # open, the short way is through door 3
     world.shut_doors = {DOOR3}                       # seen shut while following
     world.planner_mode = Mode.PP_MODE_FOLLOW
@@ -110,13 +111,8 @@ def test_a_route_planned_before_the_doorway_was_seen_shut_is_planned_again():
 
 
 def test_a_doorway_seen_shut_and_open_by_turns_does_not_swing_the_route():
-    data = without_roadmap(json.loads(Path(HOSPITAL_2019).read_text()))
-    world = WorldModel(cabinets_to_visit=[0], current_cabinet=0)
-    world.global_map = parse_map(data, source="2019 without nodes", challenge="hospital")
-    pose = world.pose = world.map_pose = Pose(5.47, 4.47, math.pi / 2)
-    planner = PathPlanner(CONFIG)
-    world.planner_mode = Mode.PP_MODE_PLAN
-    planner.step(world)
+    pose = Pose(5.47, 4.47, math.pi / 2)
+    planner, world = _planned(pose, set())
     world.planner_mode = Mode.PP_MODE_FOLLOW
     world.shut_doors = {DOOR3}
     planner.step(world)

@@ -40,7 +40,11 @@ class Pose:
         """Points (N, 2) given in this pose's frame, in the parent frame."""
         c, s = math.cos(self.a), math.sin(self.a)
         pts = np.asarray(points, dtype=float)
-        return np.column_stack((self.x + c * pts[:, 0] - s * pts[:, 1], self.y + s * pts[:, 0] + c * pts[:, 1]))
+        px, py = pts[:, 0], pts[:, 1]
+        out = np.empty((len(pts), 2))   # filled by column: np.column_stack costs more than the arithmetic
+        out[:, 0] = self.x + c * px - s * py
+        out[:, 1] = self.y + s * px + c * py
+        return out
 
     def as_tuple(self) -> tuple[float, float, float]:
         return (self.x, self.y, self.a)

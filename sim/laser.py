@@ -45,6 +45,9 @@ def cast(origin: tuple[float, float], heading: float, angle_min: float, incremen
     """
     ranges = np.full(beams, np.inf)
     ox, oy = origin
+    # each beam's direction once: a beam meets about ten segments in a hospital
+    theta = heading + angle_min + increment * np.arange(beams)
+    cos_beam, sin_beam = np.cos(theta), np.sin(theta)
     if len(segments):
         rel = segments - np.array((ox, oy))                     # (S, 2, 2)
         ang = np.arctan2(rel[:, :, 1], rel[:, :, 0]) - heading  # endpoint bearings
@@ -58,8 +61,7 @@ def cast(origin: tuple[float, float], heading: float, angle_min: float, incremen
             w = rel[:, 0, :]
             e = rel[:, 1, :] - rel[:, 0, :]
             w_cross_e = w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]
-            theta = heading + angle_min + increment * beam
-            denom = np.cos(theta) * e[seg, 1] - np.sin(theta) * e[seg, 0]
+            denom = cos_beam[beam] * e[seg, 1] - sin_beam[beam] * e[seg, 0]
             with np.errstate(divide="ignore", invalid="ignore"):
                 t = w_cross_e[seg] / denom
             t = np.where(t > 0, t, np.inf)
@@ -75,8 +77,7 @@ def cast(origin: tuple[float, float], heading: float, angle_min: float, incremen
             first, count, source = _beam_spans(centre - half, 2 * half, angle_min, increment, beams)
             if len(first):
                 beam, idx = _pairs(first, count, source)
-                theta = heading + angle_min + increment * beam
-                along = np.cos(theta) * rel[idx, 0] + np.sin(theta) * rel[idx, 1]
+                along = cos_beam[beam] * rel[idx, 0] + sin_beam[beam] * rel[idx, 1]
                 perp2 = dist[idx] ** 2 - along ** 2
                 t = along - np.sqrt(np.maximum(radius[idx] ** 2 - perp2, 0.0))
                 np.minimum.at(ranges, beam, t)
@@ -95,6 +96,8 @@ def cast_swept(origins: np.ndarray, headings: np.ndarray, angle_min: float, incr
     """
     beams = len(headings)
     ranges = np.full(beams, np.inf)
+    theta = headings + angle_min + increment * np.arange(beams)   # each beam's direction once
+    cos_beam, sin_beam = np.cos(theta), np.sin(theta)
     centre = origins.mean(axis=0)
     heading = float(headings.mean())
     reach = float(np.hypot(*(origins - centre).T).max())
@@ -110,8 +113,7 @@ def cast_swept(origins: np.ndarray, headings: np.ndarray, angle_min: float, incr
                                            angle_min, increment, beams)
         if len(first):
             beam, seg = _pairs(first, count, source)
-            theta = headings[beam] + angle_min + increment * beam
-            dx, dy = np.cos(theta), np.sin(theta)
+            dx, dy = cos_beam[beam], sin_beam[beam]
             w = segments[seg, 0] - origins[beam]
             e = segments[seg, 1] - segments[seg, 0]
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -131,9 +133,8 @@ def cast_swept(origins: np.ndarray, headings: np.ndarray, angle_min: float, incr
                                            angle_min, increment, beams)
         if len(first):
             beam, idx = _pairs(first, count, source)
-            theta = headings[beam] + angle_min + increment * beam
             c = circles[idx, :2] - origins[beam]
-            along = np.cos(theta) * c[:, 0] + np.sin(theta) * c[:, 1]
+            along = cos_beam[beam] * c[:, 0] + sin_beam[beam] * c[:, 1]
             d2 = (c * c).sum(axis=1)
             gap = radius[idx] ** 2 - (d2 - along ** 2)
             hit = (gap >= 0) & (along > 0) & (d2 > radius[idx] ** 2)   # from outside, in front

@@ -147,8 +147,12 @@ class Laser:
         ranges[true > spec.range_max] = np.inf          # REP-117: no return
         ranges[ranges < spec.range_min] = -np.inf        # REP-117: closer than the laser can see
         valid = np.isfinite(ranges)
-        xs, ys, angles = (np.broadcast_to(v, ranges.shape)[valid] for v in (xs, ys, angles))
-        world = np.column_stack((xs + ranges[valid] * np.cos(angles), ys + ranges[valid] * np.sin(angles)))
+        seen, angles = ranges[valid], angles[valid]
+        if self.history is not None:   # each beam from where the laser was at its instant
+            xs, ys = xs[valid], ys[valid]
+        world = np.empty((len(seen), 2))
+        world[:, 0] = xs + seen * np.cos(angles)
+        world[:, 1] = ys + seen * np.sin(angles)
         fraction = self.faults.laser_invalid
         if fraction > 0:
             count = int(round(fraction * spec.beams))

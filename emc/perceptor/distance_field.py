@@ -33,8 +33,10 @@ class DistanceField:
     segments: np.ndarray | None = None  # (S, 2, 2) the segments it was built from: global_fit
                                         # ray casts them to spot points seen through a wall
 
-    def _sample(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Bilinear distance (N,) and its gradient (N, 2) at map points (N, 2)."""
+    def _corners(self, points: np.ndarray):
+        """The four nodes around each map point (N, 2) and where in that cell it lies: the
+        corner distances d00, d01, d10, d11, the fractions fu (along x) and fv (along y),
+        and whether the point is on the grid."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         h, w = self.distance.shape
         u = (pts[:, 0] - self.origin[0]) / self.resolution
@@ -43,16 +45,18 @@ class DistanceField:
             inside = (u >= 0.0) & (u < w - 1) & (v >= 0.0) & (v < h - 1)
         # non-finite points read OUTSIDE below; any cell will do for them meanwhile
         # (np.where is several times cheaper than np.nan_to_num on these small arrays)
-        j0 = np.clip(np.where(np.isfinite(u), u, 0.0), 0, w - 2).astype(np.intp)
-        i0 = np.clip(np.where(np.isfinite(v), v, 0.0), 0, h - 2).astype(np.intp)
-        fu = u - j0
-        fv = v - i0
-        flat = self.distance.ravel()
-        k = i0 * w + j0
-        d00, d01, d10, d11 = flat[k], flat[k + 1], flat[k + w], flat[k + w + 1]
+        # (np.minimum/np.maximum: np.clip's Python wrapper costs more than the work here)
+        j0 = np.minimum(np.maximum(np.where(np.isfinite(u), u, 0.0), 0), w - 2).astype(np.intp)
+        i0 = np.minimum(np.maximum(np.where(np.isfinite(v), v, 0.0), 0), h - 2).astype(np.intp)
+        corners = self.distance.ravel()[(i0 * w + j0)[:, None] + np.array((0, 1, w, w + 1))]   # one gather
+        return corners[:, 0], corners[:, 1], corners[:, 2], corners[:, 3], u - j0, v - i0, inside
+
+    def _sample(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bilinear distance (N,) and its gradient (N, 2) at map points (N, 2)."""
+        d00, d01, d10, d11, fu, fv, inside = self._corners(points)
         top = d00 + fu * (d01 - d00)      # along x at row i0
         bottom = d10 + fu * (d11 - d10)   # along x at row i0 + 1
-        grad = np.empty((len(pts), 2))
+        grad = np.empty((len(fu), 2))
         grad[:, 0] = ((1.0 - fv) * (d01 - d00) + fv * (d11 - d10)) / self.resolution
         grad[:, 1] = (bottom - top) / self.resolution
         dist = top + fv * (bottom - top)
@@ -62,8 +66,14 @@ class DistanceField:
         return dist, grad
 
     def lookup(self, points: np.ndarray) -> np.ndarray:
-        """(N,) distance at map points (N, 2), bilinear; outside the grid: `OUTSIDE`."""
-        return self._sample(points)[0]
+        """(N,) distance at map points (N, 2), bilinear; outside the grid: `OUTSIDE`. The same
+        numbers as `_sample`'s, without the gradient."""
+        d00, d01, d10, d11, fu, fv, inside = self._corners(points)
+        top = d00 + fu * (d01 - d00)
+        dist = top + fv * (d10 + fu * (d11 - d10) - top)
+        if not inside.all():
+            dist[~inside] = OUTSIDE
+        return dist
 
     def gradient(self, points: np.ndarray) -> np.ndarray:
         """(N, 2) d distance / d (x, y) of the bilinear interpolant (zero outside the grid)."""

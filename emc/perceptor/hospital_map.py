@@ -37,20 +37,18 @@ def seen_open(robot: Pose, doors: np.ndarray, scan_angles: np.ndarray, scan_rang
               depth: float) -> set[int]:
     """Doorways whose middle the laser looks through: the beam aimed at the doorway's
     midpoint goes on at least `depth` past it."""
-    opened: set[int] = set()
     if len(scan_angles) < 2 or not np.isfinite(scan_angles[1] - scan_angles[0]) or scan_angles[1] == scan_angles[0]:
-        return opened   # a scan of fewer than two beams, or a broken header, tells nothing about doorways
-    inv = robot.inverse()
-    for d, (a, b) in enumerate(doors):
-        mid = inv.transform_points(((a + b) / 2.0)[None])[0]
-        distance = float(np.hypot(*mid))
-        bearing = float(np.arctan2(mid[1], mid[0]))
-        k = int(round((bearing - scan_angles[0]) / (scan_angles[1] - scan_angles[0])))
-        if 0 <= k < len(scan_ranges):
-            r = scan_ranges[k]
-            if (np.isinf(r) and r > 0) or (np.isfinite(r) and r > distance + depth):
-                opened.add(d)
-    return opened
+        return set()    # a scan of fewer than two beams, or a broken header, tells nothing about doorways
+    if len(doors) == 0:
+        return set()
+    mid = robot.inverse().transform_points((doors[:, 0] + doors[:, 1]) / 2.0)   # (D, 2) robot frame
+    distance = np.hypot(mid[:, 0], mid[:, 1])
+    beam = np.rint((np.arctan2(mid[:, 1], mid[:, 0]) - scan_angles[0]) / (scan_angles[1] - scan_angles[0]))
+    on_scan = (beam >= 0) & (beam < len(scan_ranges))
+    r = np.asarray(scan_ranges)[np.where(on_scan, beam, 0).astype(np.intp)]
+    with np.errstate(invalid="ignore"):
+        through = (np.isposinf(r)) | (np.isfinite(r) & (r > distance + depth))
+    return {int(d) for d in np.flatnonzero(on_scan & through)}
 
 
 def off_doorways(points_map: np.ndarray, doors: np.ndarray, tolerance: float) -> np.ndarray:

@@ -30,8 +30,11 @@ SAME_SURFACE = 0.05  # m: points chained this close are one surface (a wall slid
 def footprint_clearance(points: np.ndarray, half_x: float, half_y: float) -> tuple[np.ndarray, np.ndarray]:
     """Distance from each point (robot frame) to the footprint rectangle, and the unit
     vector from the rectangle's nearest point towards the point (zero inside)."""
-    nearest = np.column_stack((np.clip(points[:, 0], -half_x, half_x), np.clip(points[:, 1], -half_y, half_y)))
-    away = points - nearest
+    # by column, with np.minimum/np.maximum: on a few hundred points np.column_stack and
+    # np.clip's wrapper cost more than the arithmetic (the same numbers)
+    away = np.empty((len(points), 2))
+    away[:, 0] = points[:, 0] - np.minimum(np.maximum(points[:, 0], -half_x), half_x)
+    away[:, 1] = points[:, 1] - np.minimum(np.maximum(points[:, 1], -half_y), half_y)
     dist = np.hypot(away[:, 0], away[:, 1])
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = np.where(dist[:, None] > 1e-9, away / dist[:, None], 0.0)

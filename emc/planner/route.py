@@ -99,24 +99,32 @@ def diagonal_headings(travel: np.ndarray, start: float, end: float | None, offse
     travel = np.asarray(travel, dtype=float).reshape(-1)
     if len(travel) == 0:
         return travel
-    options = np.stack((travel - offset, travel + offset), axis=1)          # (K, 2)
+    # plain floats: the path is published every tick, and numpy on pairs costs more than the sums
+    # (Python's float % is numpy's remainder: floor-mod, the same numbers)
+    options = [(t - offset, t + offset) for t in travel.tolist()]
+    two_pi = 2 * math.pi
 
-    def turn(a, b):
-        return np.abs((np.asarray(a) - np.asarray(b) + np.pi) % (2 * np.pi) - np.pi)
+    def turn(a: float, b: float) -> float:
+        return abs((a - b + math.pi) % two_pi - math.pi)
 
-    cost = turn(options[0], start)                                         # (2,)
-    back = np.zeros((len(travel), 2), dtype=int)
-    for k in range(1, len(travel)):
-        step = cost[:, None] + turn(options[k][None, :], options[k - 1][:, None])   # from i to j
-        back[k] = np.argmin(step, axis=0)
-        cost = step[back[k], np.arange(2)]
+    cost = [turn(options[0][0], start), turn(options[0][1], start)]
+    back = [(0, 0)]
+    for k in range(1, len(options)):
+        came, costs = [], []
+        for j in range(2):
+            via = [cost[i] + turn(options[k][j], options[k - 1][i]) for i in range(2)]
+            i = 0 if via[0] <= via[1] else 1      # the first of equals, as np.argmin
+            came.append(i)
+            costs.append(via[i])
+        back.append(tuple(came))
+        cost = costs
     if end is not None:
-        cost = cost + turn(options[-1], end)
-    choice = int(np.argmin(cost))
-    out = np.empty(len(travel))
-    for k in range(len(travel) - 1, -1, -1):
-        out[k] = options[k, choice]
-        choice = back[k, choice]
+        cost = [cost[0] + turn(options[-1][0], end), cost[1] + turn(options[-1][1], end)]
+    choice = 0 if cost[0] <= cost[1] else 1
+    out = np.empty(len(options))
+    for k in range(len(options) - 1, -1, -1):
+        out[k] = options[k][choice]
+        choice = back[k][choice]
     return (out + np.pi) % (2 * np.pi) - np.pi
 
 

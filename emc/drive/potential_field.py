@@ -247,7 +247,8 @@ def sweep_is_clear(points: np.ndarray, velocity: np.ndarray, turn: float, horizo
     # only if they belong to what squeezes it (the wall it slides along), not to something else
     # (a person behind the robot while a box is at its side)
     now = _distance_to_box(near[:, 0], near[:, 1], half_x, half_y)
-    if not np.any((now >= margin) & (each < margin)):
+    enter = (now >= margin) & (each < margin)     # points the motion brings within the margin
+    if not enter.any():
         return True
     inside = now < margin
     if not inside.any():
@@ -256,5 +257,4 @@ def sweep_is_clear(points: np.ndarray, velocity: np.ndarray, turn: float, horizo
     pairs = cKDTree(near).query_pairs(SAME_SURFACE, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(near), len(near)))
     _, label = connected_components(graph, directed=False)
-    enter = (now >= margin) & (each < margin)
     return bool(np.isin(label[enter], label[inside]).all())

@@ -37,17 +37,16 @@ def seen_open(robot: Pose, doors: np.ndarray, scan_angles: np.ndarray, scan_rang
               depth: float) -> set[int]:
     """Doorways whose middle the laser looks through: the beam aimed at the doorway's
     midpoint goes on at least `depth` past it."""
-    if len(scan_angles) < 2 or not np.isfinite(scan_angles[1] - scan_angles[0]) or scan_angles[1] == scan_angles[0]:
-        return set()    # a scan of fewer than two beams, or a broken header, tells nothing about doorways
-    if len(doors) == 0:
-        return set()
+    if (len(doors) == 0 or len(scan_angles) < 2 or not np.isfinite(scan_angles[1] - scan_angles[0])
+            or scan_angles[1] == scan_angles[0]):
+        return set()    # no doorways; or a scan of fewer than two beams, or a broken header, tells nothing
     mid = robot.inverse().transform_points((doors[:, 0] + doors[:, 1]) / 2.0)   # (D, 2) robot frame
     distance = np.hypot(mid[:, 0], mid[:, 1])
     beam = np.rint((np.arctan2(mid[:, 1], mid[:, 0]) - scan_angles[0]) / (scan_angles[1] - scan_angles[0]))
     on_scan = (beam >= 0) & (beam < len(scan_ranges))
     r = np.asarray(scan_ranges)[np.where(on_scan, beam, 0).astype(np.intp)]
     with np.errstate(invalid="ignore"):
-        through = (np.isposinf(r)) | (np.isfinite(r) & (r > distance + depth))
+        through = np.isposinf(r) | (np.isfinite(r) & (r > distance + depth))
     return {int(d) for d in np.flatnonzero(on_scan & through)}
 
 

@@ -13,10 +13,6 @@ from emc.geometry import Pose, wrap_angle
 from emc.perceptor.distance_field import OUTSIDE, DistanceField, _in_mask, _regions
 
 
-def _transform(points: np.ndarray, x: float, y: float, a: float) -> np.ndarray:
-    return _rotate(points, math.cos(a), math.sin(a), x, y)
-
-
 def _rotate(points: np.ndarray, c: float, s: float, x: float | None = None, y: float = 0.0) -> np.ndarray:
     """points (N, 2) turned by the angle of cosine c and sine s, then moved by (x, y) when x is
     given; filled column by column (np.column_stack costs more than the arithmetic on a few
@@ -108,7 +104,7 @@ def refine(points: np.ndarray, field: DistanceField, initial: Pose, config: Loca
         if it >= tight_from:
             reject = config.reject_tight
         c, s = math.cos(a), math.sin(a)
-        q = _transform(pts, x, y, a)
+        q = _rotate(pts, c, s, x, y)     # the cosine and sine just taken, once
         dirs = _rotate(unit, c, s)
         r, g = _residuals(q, dirs, field, material, config)
         size = np.abs(r)
@@ -139,7 +135,7 @@ def refine(points: np.ndarray, field: DistanceField, initial: Pose, config: Loca
         elif dxy < 1e-3 and da < 1e-3:
             tight_from = it + 1    # roughly there: finish with the tight threshold
     c, s = math.cos(a), math.sin(a)
-    q = _transform(pts, x, y, a)
+    q = _rotate(pts, c, s, x, y)     # the cosine and sine just taken, once
     dirs = _rotate(unit, c, s)
     size = np.abs(_residuals(q, dirs, field, material, config)[0])
     inlier = size < config.inlier_distance

@@ -147,7 +147,7 @@ def track_drive(config: Config, seed: int = 0, field: DistanceField | None = Non
         scan = sim.read_laser_data()
         if scan is not None:
             t0 = time.perf_counter()
-            estimate, _, ok, _ = align(scan_points(scan), field, estimate, config.localize)
+            estimate, _, ok, *_ = align(scan_points(scan), field, estimate, config.localize)
             track.align_seconds.append(time.perf_counter() - t0)
             track.accepted.append(ok)
         track.times.append(sim.time)

@@ -148,6 +148,7 @@ class LocalizeConfig:
     back_face: float = rng(0.0, 1.0)
     inlier_distance: float = rng(0.0, 10.0, lo_open=True)
     min_inliers: float = rng(0.0, 1.0)
+    confirm_inliers: float = rng(0.0, 1.0)
     verify_jump: float = rng(0.0, 10.0)              # <= max_jump
     verify_jump_angle: float = rng(0.0, PI)          # <= max_jump_angle
     max_jump: float = rng(0.0, 10.0, lo_open=True)

@@ -9,6 +9,11 @@ world_of, the campaign's own randomization), and what now holds on them.
   map's walls placed before the robot's first full turn sit a few centimetres beside the true
   ones; recalled behind the robot they narrowed the corridor until it jammed 1 m in, three
   times, and the door was ruled out. Only walls seen lately are recalled now.
+- hospital (2019 variant) 74: the rotated 2019 map, three boxes in the hallway and a person
+  walking it. Wedged between two boxes, the robot saw 20-45 % of its scans on the map for 1 m
+  of driving: tracking was declared lost with the estimate 8 mm off, and the boxes beside it
+  kept it from turning to fit again. A scan that agrees with the prediction, too weakly to
+  correct it, now confirms it (localize.align's `consistent`).
 """
 from __future__ import annotations
 
@@ -51,3 +56,13 @@ def test_a_long_narrow_corridor_under_drift_is_driven_through():
     assert r["success"] and r["reason"] == "finished", (r["reason"], trial.model.message)
     assert r["collisions"] == 0
     assert math.isclose(drift, 0.00961, rel_tol=1e-6)  # the world the campaign drew
+
+
+def test_a_view_full_of_boxes_does_not_lose_a_good_estimate():
+    # the campaign's run was declared lost at 69.75 s and aborted at 83.5 s
+    trial, world = _trial(RunSpec("h2019-00074", "hospital_2019", 74), time_limit=90.0)
+    model = trial.model
+    assert model.relocations == 0 and not model.tracking_lost, model.message
+    loc = trial.report["localization"]
+    assert loc["max_pos_err_m"] is not None and loc["max_pos_err_m"] < MAX_POS_ERR
+    assert trial.report["collisions"] == 0

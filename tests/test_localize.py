@@ -238,8 +238,28 @@ def test_align_keeps_the_prediction_on_a_scan_that_is_not_the_map(hospital):
     predicted = Pose(5.0, 2.5, 0.3)
     rng = np.random.default_rng(0)
     clutter = rng.uniform(-0.3, 0.3, (400, 2)) + (0.6, 0.0)   # a scan of nothing but a blob ahead
-    pose, share, accepted, _ = align(clutter, field, predicted, LOC)
+    pose, share, accepted, *_ = align(clutter, field, predicted, LOC)
     assert not accepted and pose == predicted and share < LOC.min_inliers
+
+
+WALL_OF_BOXES = {"polygon": [[5.15, 2.1], [5.45, 2.1], [5.45, 2.9], [5.15, 2.9]]}   # 0.8 m wide, 0.25 m ahead
+
+
+@pytest.mark.parametrize("heading", [0.0, 0.3])
+def test_a_view_mostly_of_boxes_confirms_the_prediction_where_the_odometry_says(hospital, heading):
+    """Too little of the map in view to correct the estimate (under min_inliers), but what there
+    is lies where the odometry says: the alignment is not taken, and it is consistent (tracking
+    is not lost for it; campaign h2019-00074 lost it wedged between two boxes, 8 mm off)."""
+    field, _ = hospital
+    points, truth = bench.first_scan_points(CONFIG, Pose(4.9, 2.5, heading), objects=[WALL_OF_BOXES])
+    points = points[:: CONFIG.perceptor.align_beam_stride]
+    at_truth = align(points, field, truth, LOC)
+    assert not at_truth.accepted and LOC.confirm_inliers <= at_truth.inliers < LOC.min_inliers
+    assert at_truth.consistent and at_truth.pose == truth
+    for off in (Pose(0.3, 0.0, 0.0), Pose(0.0, 0.25, 0.1)):   # a real error of the estimate
+        knocked = Pose(truth.x + off.x, truth.y + off.y, truth.a + off.a)
+        result = align(points, field, knocked, LOC)
+        assert not result.accepted and not result.consistent, (off, result)
 
 
 def test_align_refuses_an_implausibly_large_correction(hospital):
@@ -247,10 +267,10 @@ def test_align_refuses_an_implausibly_large_correction(hospital):
     points, truth = bench.first_scan_points(CONFIG, Pose(5.0, 2.5, 0.3))
     far = Pose(truth.x + 0.35, truth.y + 0.3, truth.a)  # 0.46 m off: beyond max_jump
     config = replace(CONFIG, "localize", align_iterations=20).localize
-    pose, _, accepted, _ = align(points, field, far, config)
+    pose, _, accepted, *_ = align(points, field, far, config)
     assert not accepted and pose == far
     near = Pose(truth.x + 0.05, truth.y - 0.04, truth.a + 0.03)
-    pose, share, accepted, _ = align(points, field, near, LOC)
+    pose, share, accepted, *_ = align(points, field, near, LOC)
     assert accepted and share > 0.9
     pos, heading = errors(pose, truth)
     assert pos < 0.005 and heading < math.radians(0.3)

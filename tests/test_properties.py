@@ -442,9 +442,8 @@ def test_the_perceptors_pure_functions_take_any_scan(scan):
     assert shut_doorways(on_map, HOSPITAL_DOORS, c.perceptor.door_tolerance, c.perceptor.door_min_share,
                          c.perceptor.door_bin) <= set(range(len(HOSPITAL_DOORS)))
     assert off_doorways(on_map, HOSPITAL_DOORS, c.perceptor.door_tolerance).shape == (len(points),)
-    pose, inliers, _, _ = localize.align(points[:: c.perceptor.align_beam_stride], HOSPITAL_FIELD, HOSPITAL_START,
-                                         c.localize)
-    assert _finite(pose.as_tuple()) and 0.0 <= inliers <= 1.0
+    alignment = localize.align(points[:: c.perceptor.align_beam_stride], HOSPITAL_FIELD, HOSPITAL_START, c.localize)
+    assert _finite(alignment.pose.as_tuple()) and 0.0 <= alignment.inliers <= 1.0
 
 
 # A crash the perceptor properties once found: `seen_open` took the beam spacing from

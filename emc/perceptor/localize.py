@@ -56,6 +56,8 @@ class Alignment(NamedTuple):
     inliers: float      # share of the points on the map
     accepted: bool      # the pose is a measured one (else it is the prediction)
     searched: bool      # the cheap refinement was not enough: the correction was searched for
+    consistent: bool = False  # the scan agrees with the prediction (at least `confirm_inliers` of it on
+                              # the map there), if too weakly to correct it: clutter, not being lost
 
 
 def align(points: np.ndarray, field: DistanceField, predicted: Pose, config: LocalizeConfig,
@@ -72,17 +74,22 @@ def align(points: np.ndarray, field: DistanceField, predicted: Pose, config: Loc
     not, the pose is the prediction: one bad scan never throws the estimate off. With
     `search_when_unclear` False (the odometry has hardly moved since the last good alignment),
     a scan with too few points on the map (a person filling the view) keeps the prediction
-    without searching; a scan that fits well with a large correction is still searched."""
+    without searching; a scan that fits well with a large correction is still searched.
+    A scan not taken whose refinement stays near the prediction with at least
+    `confirm_inliers` of its points on the map is `consistent`: boxes and people fill the
+    view, and what is left of the map lies where the odometry says."""
     pose, share, _ = refine(points, field, predicted, config, config.align_iterations)
-    if (share >= config.min_inliers and math.hypot(pose.x - predicted.x, pose.y - predicted.y) <= config.verify_jump
-            and abs(float(wrap_angle(pose.a - predicted.a))) <= config.verify_jump_angle):
-        return Alignment(pose, share, True, False)
+    near = (math.hypot(pose.x - predicted.x, pose.y - predicted.y) <= config.verify_jump
+            and abs(float(wrap_angle(pose.a - predicted.a))) <= config.verify_jump_angle)
+    if share >= config.min_inliers and near:
+        return Alignment(pose, share, True, False, True)
+    consistent = near and share >= config.confirm_inliers
     if share < config.min_inliers and not search_when_unclear:
-        return Alignment(predicted, share, False, False)
+        return Alignment(predicted, share, False, False, consistent)
     r = config.max_jump
     window = np.array([[predicted.x - r, predicted.y - r], [predicted.x + r, predicted.y - r],
                        [predicted.x + r, predicted.y + r], [predicted.x - r, predicted.y + r]])
     fit = _fit(points, field, window, config, headings=(predicted.a, config.max_jump_angle))
     if fit.unique and _plausible(fit.pose, predicted, config):
-        return Alignment(fit.pose, fit.inliers, True, True)
-    return Alignment(predicted, share, False, True)
+        return Alignment(fit.pose, fit.inliers, True, True, True)
+    return Alignment(predicted, share, False, True, consistent)

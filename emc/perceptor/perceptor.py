@@ -58,6 +58,8 @@ class Perceptor:
         self._memory = Memory()                  # clutter seen and now behind the robot (zero frame)
         self._map_walls: np.ndarray | None = None  # the global map's walls and cabinets (S, 2, 2)
         self._aligned_at: Pose | None = None     # the odometry pose (zero frame) of the last accepted alignment
+        self._confirmed_at: Pose | None = None   # ... of the last scan that agreed with the estimate (accepted or
+                                                 # consistent): tracking is lost only this far from it
         self._odometry: OdometryData | None = None  # the last reading, to tell a jump from a motion
         p = config.perceptor
         self._history = OdometryHistory(p.history_span, p.history_extrapolate)  # zero-frame poses a moment back
@@ -253,7 +255,7 @@ class Perceptor:
         if (result.unique or last_resort) and result.inliers >= p.min_fit_inliers:
             world.map_from_zero = result.pose.compose(self._fit_origin.inverse())
             world.map_pose = world.map_from_zero.compose(world.pose)
-            self._aligned_at = world.pose
+            self._aligned_at = self._confirmed_at = world.pose
             if world.tracking_lost:
                 world.tracking_lost, world.relocate_area = False, None
                 world.relocations += 1
@@ -276,9 +278,11 @@ class Perceptor:
         # with the odometry hardly moved since, is clutter, not an odometry error worth a search
         moved = self._aligned_at is None or _moved_beyond(world.pose, self._aligned_at, p.search_after,
                                                          p.search_after_turn)
-        pose, inliers, accepted, searched = localize.align(points, self._distance_field(world), predicted, c,
-                                                           search_when_unclear=moved)
+        pose, inliers, accepted, searched, consistent = localize.align(points, self._distance_field(world), predicted,
+                                                                       c, search_when_unclear=moved)
         world.fit_searches += int(searched)
+        if consistent:
+            self._confirmed_at = world.pose
         if accepted:
             self._aligned_at = world.pose
             # odometry drifts by millimetres per tick: a larger correction is followed only a
@@ -292,9 +296,11 @@ class Perceptor:
             world.map_from_zero = pose.compose(world.pose.inverse())
             world.map_pose = pose
         else:
+            # lost only after driving this far with no scan agreeing: one that the map explains
+            # too weakly to correct the estimate, but where the odometry says, confirms it
             world.map_pose = predicted
-            if self._aligned_at is not None and _moved_beyond(world.pose, self._aligned_at, p.lost_distance,
-                                                              p.lost_turn):
+            if self._confirmed_at is not None and _moved_beyond(world.pose, self._confirmed_at, p.lost_distance,
+                                                                p.lost_turn):
                 self._lose_track(world)
 
     def _lose_track(self, world: WorldModel) -> None:

@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from emc.global_map import convex_contains
+from emc.segments import segment_distance
 from sim import fault_gen
 from sim.fault_gen import STOP_CLEAR, STRICT_RADIUS, unreachable
 from sim.world import World, parse_world
@@ -41,6 +42,8 @@ DOOR_REQUEST_P = 0.2           # ... or made a request door
 BOXES_MAX = 2                  # boxes added to a hospital run at most
 BOX_SIDE = (0.3, 0.5)          # m, a box's side
 BOX_TRIES = 40                 # random spots tried per box
+PATH_CLEAR = 0.1               # m a box keeps from a person (their radius and this), along all their path:
+                               # people walk through boxes (kinematic), and a world where they do is unreal
 START_TRIES = 200              # random spots tried for the start
 START_CLEAR = 0.3              # m from the start's centre to anything: the footprint (0.224 m round its
                                # centre) clears it at any heading, with room to turn
@@ -166,12 +169,13 @@ def _start(rng: np.random.Generator, w: World, sc: dict) -> dict:
 
 def _boxes(rng: np.random.Generator, w: World, order: list[int], count: int, keeps_reachable) -> list[np.ndarray]:
     """Up to `count` square boxes on the free floor, each clear of walls, furniture, doorways and
-    the boxes before it, STOP_CLEAR from the start and every visit square, and keeping every
-    requested cabinet reachable (`keeps_reachable(boxes)`)."""
+    the boxes before it, STOP_CLEAR from the start and every visit square, PATH_CLEAR from every
+    person wherever they walk, and keeping every requested cabinet reachable (`keeps_reachable(boxes)`)."""
     placed: list[np.ndarray] = []
     squares = [w.map.cabinet_visit_square(c) for c in range(len(w.map.cabinets))]
     start = np.array([w.scenario.start.x, w.scenario.start.y])
     doors = w.map.door_segments().astype(float).reshape(-1, 2, 2)
+    walks = [(_legs(p.path), p.radius + PATH_CLEAR) for p in w.scenario.people]
     for _ in range(count):
         # where a disc round the biggest box goes from the start area: on the floor, clear of
         # walls, furniture and the boxes before
@@ -194,8 +198,25 @@ def _boxes(rng: np.random.Generator, w: World, order: list[int], count: int, kee
                 continue
             if len(doors) and np.min(np.linalg.norm(doors.mean(axis=1) - centre, axis=1)) < STOP_CLEAR + side:
                 continue  # not in a doorway: that is the person_in_doorway fault's job
+            if any(_polygon_near(box, legs, reach) for legs, reach in walks):
+                continue  # on a person's way
             if not keeps_reachable(placed + [box]):
                 continue
             placed.append(box)
             break
     return placed
+
+
+def _legs(path) -> np.ndarray:
+    """(K, 2, 2) the legs of a walked path (a path of one point: that point, as a leg of length 0)."""
+    pts = np.asarray(path, dtype=float).reshape(-1, 2)
+    if len(pts) == 1:
+        pts = np.vstack((pts, pts))
+    return np.stack((pts[:-1], pts[1:]), axis=1)
+
+
+def _polygon_near(polygon: np.ndarray, legs: np.ndarray, reach: float) -> bool:
+    """Whether a convex polygon (k, 2) comes within `reach` of any leg (K, 2, 2), or holds one."""
+    edges = np.stack((polygon, np.roll(polygon, -1, axis=0)), axis=1)                 # (k, 2, 2)
+    gaps = segment_distance(edges[:, None, 0], edges[:, None, 1], legs[None, :, 0], legs[None, :, 1])
+    return bool(gaps.min() < reach or convex_contains(polygon, legs[:, 0]).any())

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from emc.campaign import runs
@@ -51,6 +52,28 @@ def test_a_randomized_hospital_keeps_every_requested_cabinet_reachable(seed):
     assert drawn["laser"] in ("2019", "pico") and drawn["profile"] in ("ideal", "pico")
     assert w.scenario.laser.beams == (PICO_LASER["beams"] if drawn["laser"] == "pico" else 1000)
     assert (w.scenario.faults is not None and len(drawn["faults"]) >= 1) if seed % 2 else drawn["faults"] == []
+
+
+def test_randomized_boxes_keep_off_every_persons_way():
+    """People walk through boxes (they are kinematic): a box drawn on a person's path made a world
+    no hospital has (campaign h2019-00074: a box 0.02 m from the path of a 0.2 m person)."""
+    from emc.segments import segment_distance
+    from sim.randomize import PATH_CLEAR
+    checked = 0
+    for seed in range(60):
+        base = hospital_2019_variants()["2019-rotated"] if seed % 2 else generate_hospital(seed % 7)
+        data, _, drawn = randomize_hospital(base, seed)
+        w = parse_world(data, "<test>", "hospital")
+        added = w.scenario.objects[len(w.scenario.objects) - drawn["boxes"]:] if drawn["boxes"] else ()
+        for box in added:
+            edges = np.stack((box, np.roll(box, -1, axis=0)), axis=1)
+            for person in w.scenario.people:
+                path = np.asarray(person.path, dtype=float).reshape(-1, 2)
+                legs = np.stack((path[:-1], path[1:]), axis=1) if len(path) > 1 else np.stack((path, path), axis=1)
+                gap = segment_distance(edges[:, None, 0], edges[:, None, 1], legs[None, :, 0], legs[None, :, 1]).min()
+                assert gap >= person.radius + PATH_CLEAR - 1e-9, (seed, box, gap)
+                checked += 1
+    assert checked >= 20     # boxes and people met often enough for this to say something
 
 
 def test_randomized_hospitals_differ_from_seed_to_seed():

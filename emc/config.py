@@ -153,6 +153,7 @@ class LocalizeConfig:
     verify_jump_angle: float = rng(0.0, PI)          # <= max_jump_angle
     max_jump: float = rng(0.0, 10.0, lo_open=True)
     max_jump_angle: float = rng(0.0, PI, lo_open=True)
+    search_margin: float = rng(0.0, 10.0)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,10 @@ world_of, the campaign's own randomization), and what now holds on them.
   of driving: tracking was declared lost with the estimate 8 mm off, and the boxes beside it
   kept it from turning to fit again. A scan that agrees with the prediction, too weakly to
   correct it, now confirms it (localize.align's `consistent`).
+- hospital (2019 variant) 169: won, but 41.5 cm off at worst. Beside a randomized box the search
+  round the prediction found a unique answer 0.33 m away that scored worse than the prediction,
+  and the searches walked the estimate away 2 cm an alignment for 3 s. A searched correction
+  must now score better than the prediction by search_margin.
 """
 from __future__ import annotations
 
@@ -58,11 +62,31 @@ def test_a_long_narrow_corridor_under_drift_is_driven_through():
     assert math.isclose(drift, 0.00961, rel_tol=1e-6)  # the world the campaign drew
 
 
+# h2019-00074's three boxes as the campaign drew them (the 2019 box and two randomized ones, one
+# of them on the person's path, which draws no longer allow): pinned, so the test keeps its world
+BOXES_74 = [[[3.4, 3.75], [3.4, 4.15], [3.0, 4.15], [3.0, 3.75]],
+            [[2.7458, 3.281], [2.869, 3.6958], [2.4542, 3.819], [2.331, 3.4042]],
+            [[0.8149, 3.7315], [1.2685, 3.7649], [1.2351, 4.2185], [0.7815, 4.1851]]]
+
+
 def test_a_view_full_of_boxes_does_not_lose_a_good_estimate():
     # the campaign's run was declared lost at 69.75 s and aborted at 83.5 s
-    trial, world = _trial(RunSpec("h2019-00074", "hospital_2019", 74), time_limit=90.0)
+    spec = RunSpec("h2019-00074", "hospital_2019", 74)
+    data, challenge, order, _ = world_of(spec)
+    data["scenario"]["objects"] = [{"polygon": box} for box in BOXES_74]
+    data["scenario"]["time_limit"] = 90.0
+    world = parse_world(data, f"{spec.run}.json", challenge)
+    trial = run_trial(challenge, world, spec.seed, CONFIG, order)
     model = trial.model
     assert model.relocations == 0 and not model.tracking_lost, model.message
     loc = trial.report["localization"]
     assert loc["max_pos_err_m"] is not None and loc["max_pos_err_m"] < MAX_POS_ERR
+    assert trial.report["collisions"] == 0
+
+
+def test_a_searched_answer_worse_than_the_prediction_is_not_taken():
+    # the estimate left the truth at 69.4 s and was 41.5 cm off at 72 s; by 80 s it was back
+    trial, world = _trial(RunSpec("h2019-00169", "hospital_2019", 169), time_limit=80.0)
+    loc = trial.report["localization"]
+    assert loc["max_pos_err_m"] is not None and loc["max_pos_err_m"] < MAX_POS_ERR, loc
     assert trial.report["collisions"] == 0

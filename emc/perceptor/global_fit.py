@@ -211,6 +211,16 @@ def _candidate_score(points: np.ndarray, field: DistanceField, pose: Pose,
     return float(cost.mean()), float(inlier.mean())
 
 
+def pose_score(points: np.ndarray, field: DistanceField, pose: Pose, config: LocalizeConfig) -> float:
+    """The mean truncated distance of `score_points` of the (finite) points at a pose, as `_fit`
+    scores its answer (no doorways): lower is better."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if len(pts) == 0:
+        return math.inf
+    return _candidate_score(_spread(pts, config.score_points), field, pose, config)[0]
+
+
 def _fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None, config: LocalizeConfig,
          headings: tuple[float, float] | None = None, doors: np.ndarray | None = None) -> FitResult:
     """global_fit, optionally over a window of headings only (see `_coarse_candidates`)."""

@@ -38,7 +38,7 @@ import numpy as np
 from emc.config import LocalizeConfig
 from emc.geometry import Pose, wrap_angle
 from emc.perceptor.distance_field import OUTSIDE, DistanceField, build_distance_field, map_segments
-from emc.perceptor.global_fit import FitResult, _fit, global_fit
+from emc.perceptor.global_fit import FitResult, _fit, global_fit, pose_score
 from emc.perceptor.refine import refine
 
 # localisation's public names, each from the module that holds it
@@ -70,8 +70,9 @@ def align(points: np.ndarray, field: DistanceField, predicted: Pose, config: Loc
     mm and below a degree). Otherwise (an odometry jump, a scan mostly of clutter) a larger
     correction may be a wrong local minimum, so every plausible correction is searched:
     the exhaustive search of `global_fit` over positions within `max_jump` and headings
-    within `max_jump_angle` of the prediction, taken only if it is unique there. If it is
-    not, the pose is the prediction: one bad scan never throws the estimate off. With
+    within `max_jump_angle` of the prediction, taken only if it is unique there and scores
+    better than the prediction by `search_margin`. If it is not, the pose is the prediction:
+    one bad scan never throws the estimate off. With
     `search_when_unclear` False (the odometry has hardly moved since the last good alignment),
     a scan with too few points on the map (a person filling the view) keeps the prediction
     without searching; a scan that fits well with a large correction is still searched.
@@ -90,6 +91,11 @@ def align(points: np.ndarray, field: DistanceField, predicted: Pose, config: Loc
     window = np.array([[predicted.x - r, predicted.y - r], [predicted.x + r, predicted.y - r],
                        [predicted.x + r, predicted.y + r], [predicted.x - r, predicted.y + r]])
     fit = _fit(points, field, window, config, headings=(predicted.a, config.max_jump_angle))
-    if fit.unique and _plausible(fit.pose, predicted, config):
+    # the search's answer must also explain the scan clearly better than the prediction: unique
+    # says no other pose in the window does as well, not that the odometry was wrong (campaign
+    # h2019-00169: beside a box the best in the window lay 0.33 m off and scored worse than the
+    # prediction, and the searches walked the estimate 41.5 cm away)
+    if (fit.unique and _plausible(fit.pose, predicted, config)
+            and pose_score(points, field, predicted, config) - fit.score >= config.search_margin):
         return Alignment(fit.pose, fit.inliers, True, True, True)
     return Alignment(predicted, share, False, True, consistent)

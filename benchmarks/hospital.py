@@ -69,7 +69,8 @@ def main() -> None:
               f"{max(l['max_pos_err_m'] for l in locs) * 100:.1f} cm / "
               f"{math.degrees(max(l['max_heading_err_rad'] for l in locs)):.2f} deg")
     rtf = [r["sim_time_s"] / r["wall_time_s"] for _, r, _ in rows]
-    print(f"  real-time factor of the whole stack: median {statistics.median(rtf):.1f}x (target >= 30x)")
+    print(f"  real-time factor of the whole stack: median {statistics.median(rtf):.1f}x "
+          f"(the target: >= 2x IR-SIM's bare simulator on the 2019 map, benchmarks/scale.py)")
 
 
 if __name__ == "__main__":

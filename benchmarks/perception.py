@@ -147,7 +147,7 @@ def main() -> None:
         factors = real_time_factor(args.world, args.runs)
         print(f"whole stack on {Path(args.world).name}: real-time factor {statistics.median(factors):.1f}x "
               f"(median of {args.runs} runs, seeds 0-{args.runs - 1}: {', '.join(f'{f:.1f}' for f in factors)}; "
-              f"target >= 30x)")
+              f"the speed target is set on the hospital map, against IR-SIM: benchmarks/scale.py)")
 
 
 if __name__ == "__main__":

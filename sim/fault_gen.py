@@ -125,6 +125,15 @@ def _overlaps(poly_a: np.ndarray, poly_b: np.ndarray) -> bool:
     return True
 
 
+def path_legs(path) -> np.ndarray:
+    """(K, 2, 2) the legs of a person's walked path (a path of one point: that point, as a leg
+    of length 0)."""
+    pts = np.asarray(path, dtype=float).reshape(-1, 2)
+    if len(pts) == 1:
+        pts = np.vstack((pts, pts))
+    return np.stack((pts[:-1], pts[1:]), axis=1)
+
+
 def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     ab = b - a
     t = 0.0 if not ab.any() else float(np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0))
@@ -295,7 +304,7 @@ def _box(site: _Site, rng):
         if not cells.any() or (cells & ~base.region).any() or not site.clear_spot(box):
             continue
         if any(_point_segment_distance(centre, q0, q1) < side / 2 + 0.3 for path in people
-               for q0, q1 in (zip(path, path[1:]) if len(path) > 1 else [(path[0], path[0])])):
+               for q0, q1 in path_legs(path)):
             continue
         if not site.keeps_solvable(boxes=[box]):
             continue

@@ -26,7 +26,7 @@ import numpy as np
 from emc.global_map import convex_contains
 from emc.segments import segment_distance
 from sim import fault_gen
-from sim.fault_gen import STOP_CLEAR, STRICT_RADIUS, unreachable
+from sim.fault_gen import STOP_CLEAR, STRICT_RADIUS, path_legs, unreachable
 from sim.world import World, parse_world
 
 # the laser's geometry (the profile decides its realism): the 2019 course simulator's, or the real PICO's
@@ -175,7 +175,7 @@ def _boxes(rng: np.random.Generator, w: World, order: list[int], count: int, kee
     squares = [w.map.cabinet_visit_square(c) for c in range(len(w.map.cabinets))]
     start = np.array([w.scenario.start.x, w.scenario.start.y])
     doors = w.map.door_segments().astype(float).reshape(-1, 2, 2)
-    walks = [(_legs(p.path), p.radius + PATH_CLEAR) for p in w.scenario.people]
+    walks = [(path_legs(p.path), p.radius + PATH_CLEAR) for p in w.scenario.people]
     for _ in range(count):
         # where a disc round the biggest box goes from the start area: on the floor, clear of
         # walls, furniture and the boxes before
@@ -205,14 +205,6 @@ def _boxes(rng: np.random.Generator, w: World, order: list[int], count: int, kee
             placed.append(box)
             break
     return placed
-
-
-def _legs(path) -> np.ndarray:
-    """(K, 2, 2) the legs of a walked path (a path of one point: that point, as a leg of length 0)."""
-    pts = np.asarray(path, dtype=float).reshape(-1, 2)
-    if len(pts) == 1:
-        pts = np.vstack((pts, pts))
-    return np.stack((pts[:-1], pts[1:]), axis=1)
 
 
 def _polygon_near(polygon: np.ndarray, legs: np.ndarray, reach: float) -> bool:

@@ -11,6 +11,9 @@ import math
 import numpy as np
 
 TWO_PI = 2.0 * math.pi
+# an arc as it is and a full turn either way, as a column to broadcast over the arcs
+# (adding -2π is exactly subtracting 2π)
+ARC_SHIFTS = np.array([[0.0], [-TWO_PI], [TWO_PI]])
 
 
 def _beam_spans(lo: np.ndarray, width: np.ndarray, angle_min: float, increment: float,
@@ -18,21 +21,21 @@ def _beam_spans(lo: np.ndarray, width: np.ndarray, angle_min: float, increment: 
     """First beam index and beam count of the arcs [lo, lo + width] (and the same arcs
     shifted by ±2π, for arcs that cross ±π and beams beyond ±π), with the index of the arc
     each came from."""
-    lo2 = np.concatenate((lo, lo - TWO_PI, lo + TWO_PI))
-    hi2 = lo2 + np.concatenate((width, width, width))
-    first = np.maximum(np.ceil((lo2 - angle_min) / increment), 0).astype(np.int64)
-    last = np.minimum(np.floor((hi2 - angle_min) / increment), beams - 1).astype(np.int64)
-    count = np.maximum(last - first + 1, 0)
-    source = np.tile(np.arange(len(lo)), 3)
-    keep = count > 0
-    return first[keep], count[keep], source[keep]
+    lo_shifted = lo + ARC_SHIFTS                                     # (3, n): one row per shift
+    first = np.ceil((lo_shifted - angle_min) / increment)
+    last = np.floor((lo_shifted + width - angle_min) / increment)
+    np.maximum(first, 0, out=first)
+    np.minimum(last, beams - 1, out=last)
+    first = first.astype(np.int64).ravel()
+    count = last.astype(np.int64).ravel() - first + 1
+    keep = np.flatnonzero(count > 0)
+    return first[keep], count[keep], keep % len(lo)
 
 
 def _pairs(first: np.ndarray, count: np.ndarray, source: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Expand spans into (beam index, source index) pairs."""
-    total = int(count.sum())
-    offsets = np.repeat(np.cumsum(count) - count, count)
-    beam = np.repeat(first, count) + (np.arange(total) - offsets)
+    ends = np.cumsum(count)
+    beam = np.arange(int(ends[-1])) + np.repeat(first - (ends - count), count)
     return beam, np.repeat(source, count)
 
 

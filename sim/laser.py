@@ -24,33 +24,44 @@ def _beam_spans(lo: np.ndarray, width: np.ndarray, angle_min: float, increment: 
     lo_shifted = lo + ARC_SHIFTS                                     # (3, n): one row per shift
     first = np.ceil((lo_shifted - angle_min) / increment)
     last = np.floor((lo_shifted + width - angle_min) / increment)
-    np.maximum(first, 0, out=first)
-    np.minimum(last, beams - 1, out=last)
+    np.maximum(first, 0.0, out=first)
+    np.minimum(last, float(beams - 1), out=last)
     first = first.astype(np.int64).ravel()
     count = last.astype(np.int64).ravel() - first + 1
-    keep = np.flatnonzero(count > 0)
+    keep = (count > 0).nonzero()[0]
     return first[keep], count[keep], keep % len(lo)
 
 
 def _pairs(first: np.ndarray, count: np.ndarray, source: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Expand spans into (beam index, source index) pairs."""
-    ends = np.cumsum(count)
-    beam = np.arange(int(ends[-1])) + np.repeat(first - (ends - count), count)
-    return beam, np.repeat(source, count)
+    ends = count.cumsum()
+    beam = np.arange(int(ends[-1])) + (first - (ends - count)).repeat(count)
+    return beam, source.repeat(count)
+
+
+def beam_directions(heading: float | np.ndarray, angle_min: float, increment: float,
+                    beams: int) -> tuple[np.ndarray, np.ndarray]:
+    """Cosine and sine of each beam's world angle heading + angle_min + k * increment (heading
+    one angle, or one per beam)."""
+    theta = heading + angle_min + increment * np.arange(beams)
+    return np.cos(theta), np.sin(theta)
 
 
 def cast(origin: tuple[float, float], heading: float, angle_min: float, increment: float,
-         beams: int, segments: np.ndarray, circles: np.ndarray | None = None) -> np.ndarray:
+         beams: int, segments: np.ndarray, circles: np.ndarray | None = None,
+         directions: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Distance along each beam to the first segment or circle it hits (+inf: none).
 
     segments: (S, 2, 2) world coordinates; circles: (C, 3) rows of x, y, radius.
-    Beam k points at heading + angle_min + k * increment.
+    Beam k points at heading + angle_min + k * increment; `directions`, when given, are
+    `beam_directions` of those (a caller that needs them too computes them once).
     """
     ranges = np.full(beams, np.inf)
     ox, oy = origin
     # each beam's direction once: a beam meets about ten segments in a hospital
-    theta = heading + angle_min + increment * np.arange(beams)
-    cos_beam, sin_beam = np.cos(theta), np.sin(theta)
+    if directions is None:
+        directions = beam_directions(heading, angle_min, increment, beams)
+    cos_beam, sin_beam = directions
     if len(segments):
         rel = segments - np.array((ox, oy))                     # (S, 2, 2)
         ang = np.arctan2(rel[:, :, 1], rel[:, :, 0]) - heading  # endpoint bearings
@@ -61,12 +72,12 @@ def cast(origin: tuple[float, float], heading: float, angle_min: float, incremen
         if len(first):
             beam, seg = _pairs(first, count, source)
             # t = (w × e) / (d × e): w from origin to the segment start, e along the segment
-            w = rel[:, 0, :]
-            e = rel[:, 1, :] - rel[:, 0, :]
-            w_cross_e = w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]
-            denom = cos_beam[beam] * e[seg, 1] - sin_beam[beam] * e[seg, 0]
+            wx, wy = rel[:, 0, 0], rel[:, 0, 1]
+            ex, ey = rel[:, 1, 0] - wx, rel[:, 1, 1] - wy
+            w_cross_e = wx * ey - wy * ex
+            denom = cos_beam.take(beam) * ey.take(seg) - sin_beam.take(beam) * ex.take(seg)
             with np.errstate(divide="ignore", invalid="ignore"):
-                t = w_cross_e[seg] / denom
+                t = w_cross_e.take(seg) / denom
             t = np.where(t > 0, t, np.inf)
             np.minimum.at(ranges, beam, t)
     if circles is not None and len(circles):
@@ -80,15 +91,16 @@ def cast(origin: tuple[float, float], heading: float, angle_min: float, incremen
             first, count, source = _beam_spans(centre - half, 2 * half, angle_min, increment, beams)
             if len(first):
                 beam, idx = _pairs(first, count, source)
-                along = cos_beam[beam] * rel[idx, 0] + sin_beam[beam] * rel[idx, 1]
-                perp2 = dist[idx] ** 2 - along ** 2
-                t = along - np.sqrt(np.maximum(radius[idx] ** 2 - perp2, 0.0))
+                along = cos_beam.take(beam) * rel[:, 0].take(idx) + sin_beam.take(beam) * rel[:, 1].take(idx)
+                perp2 = dist.take(idx) ** 2 - along ** 2
+                t = along - np.sqrt(np.maximum(radius.take(idx) ** 2 - perp2, 0.0))
                 np.minimum.at(ranges, beam, t)
     return ranges
 
 
 def cast_swept(origins: np.ndarray, headings: np.ndarray, angle_min: float, increment: float,
-               segments: np.ndarray, circles: np.ndarray | None = None) -> np.ndarray:
+               segments: np.ndarray, circles: np.ndarray | None = None,
+               directions: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """`cast` for a laser that moves during its sweep: beam k starts at origins[k] (B, 2) and
     points at headings[k] + angle_min + k * increment (headings unwrapped, B of them).
 
@@ -96,15 +108,18 @@ def cast_swept(origins: np.ndarray, headings: np.ndarray, angle_min: float, incr
     beams' mean origin and heading, each widened by the most the sweep can shift it (the turn,
     plus asin(reach / distance) for the origin's move): a superset of the true hits. Each pair
     is then intersected exactly from its own beam's origin, so only the pairs stay vectorised.
+    `directions`, when given, are `beam_directions(headings, ...)`, as in `cast`.
     """
     beams = len(headings)
     ranges = np.full(beams, np.inf)
-    theta = headings + angle_min + increment * np.arange(beams)   # each beam's direction once
-    cos_beam, sin_beam = np.cos(theta), np.sin(theta)
+    if directions is None:   # each beam's direction once
+        directions = beam_directions(headings, angle_min, increment, beams)
+    cos_beam, sin_beam = directions
     centre = origins.mean(axis=0)
     heading = float(headings.mean())
     reach = float(np.hypot(*(origins - centre).T).max())
     turn = float(np.abs(headings - heading).max())
+    origin_x, origin_y = origins[:, 0].copy(), origins[:, 1].copy()   # contiguous, for the per-pair gathers
     if len(segments):
         rel = segments - centre
         ang = (np.arctan2(rel[:, :, 1], rel[:, :, 0]) - heading + math.pi) % TWO_PI - math.pi
@@ -116,13 +131,14 @@ def cast_swept(origins: np.ndarray, headings: np.ndarray, angle_min: float, incr
                                            angle_min, increment, beams)
         if len(first):
             beam, seg = _pairs(first, count, source)
-            dx, dy = cos_beam[beam], sin_beam[beam]
-            w = segments[seg, 0] - origins[beam]
-            e = segments[seg, 1] - segments[seg, 0]
+            dx, dy = cos_beam.take(beam), sin_beam.take(beam)
+            # w from the beam's origin to the segment start, e along the segment (once a segment)
+            wx, wy = segments[:, 0, 0].take(seg) - origin_x.take(beam), segments[:, 0, 1].take(seg) - origin_y.take(beam)
+            ex, ey = (segments[:, 1, 0] - segments[:, 0, 0]).take(seg), (segments[:, 1, 1] - segments[:, 0, 1]).take(seg)
             with np.errstate(divide="ignore", invalid="ignore"):
-                denom = dx * e[:, 1] - dy * e[:, 0]
-                t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / denom
-                u = (w[:, 0] * dy - w[:, 1] * dx) / denom
+                denom = dx * ey - dy * ex
+                t = (wx * ey - wy * ex) / denom
+                u = (wx * dy - wy * dx) / denom
             hit = (t > 0) & (u >= 0.0) & (u <= 1.0)
             np.minimum.at(ranges, beam[hit], t[hit])
     if circles is not None and len(circles):
@@ -136,11 +152,12 @@ def cast_swept(origins: np.ndarray, headings: np.ndarray, angle_min: float, incr
                                            angle_min, increment, beams)
         if len(first):
             beam, idx = _pairs(first, count, source)
-            c = circles[idx, :2] - origins[beam]
-            along = cos_beam[beam] * c[:, 0] + sin_beam[beam] * c[:, 1]
-            d2 = (c * c).sum(axis=1)
-            gap = radius[idx] ** 2 - (d2 - along ** 2)
-            hit = (gap >= 0) & (along > 0) & (d2 > radius[idx] ** 2)   # from outside, in front
+            cx, cy = circles[:, 0].take(idx) - origin_x.take(beam), circles[:, 1].take(idx) - origin_y.take(beam)
+            along = cos_beam.take(beam) * cx + sin_beam.take(beam) * cy
+            d2 = cx * cx + cy * cy
+            radius2 = radius.take(idx) ** 2
+            gap = radius2 - (d2 - along ** 2)
+            hit = (gap >= 0) & (along > 0) & (d2 > radius2)   # from outside, in front
             np.minimum.at(ranges, beam[hit], along[hit] - np.sqrt(gap[hit]))
     return ranges
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from emc.geometry import Pose
 from emc.io import LaserData, OdometryData
-from sim.laser import cast, cast_swept
+from sim.laser import beam_directions, cast, cast_swept
 from sim.odometry import Odometry
 from sim.scenario import Faults, LaserSpec
 
@@ -131,13 +131,15 @@ class Laser:
         spec = self.spec
         if self.history is None:
             p = pose()
-            true = cast((p.x, p.y), p.a, spec.angle_min, self.increment, spec.beams, segments, people)
             xs, ys = p.x, p.y
-            angles = p.a + spec.angle_min + self.increment * np.arange(spec.beams)
+            directions = beam_directions(p.a, spec.angle_min, self.increment, spec.beams)
+            true = cast((p.x, p.y), p.a, spec.angle_min, self.increment, spec.beams, segments, people, directions)
         else:
             xs, ys, heading = self.history.at(t0 + np.linspace(0.0, spec.sweep_time, spec.beams))
-            true = cast_swept(np.column_stack((xs, ys)), heading, spec.angle_min, self.increment, segments, people)
-            angles = heading + spec.angle_min + self.increment * np.arange(spec.beams)
+            directions = beam_directions(heading, spec.angle_min, self.increment, spec.beams)
+            true = cast_swept(np.column_stack((xs, ys)), heading, spec.angle_min, self.increment, segments, people,
+                              directions)
+        cos_beam, sin_beam = directions   # each beam's world direction, cast's own
         if spec.mixed_pixels > 0:
             true = edge_mix(true, spec.mixed_pixels, self.mixed_rng)
         if spec.noise_model == "gaussian":
@@ -147,12 +149,12 @@ class Laser:
         ranges[true > spec.range_max] = np.inf          # REP-117: no return
         ranges[ranges < spec.range_min] = -np.inf        # REP-117: closer than the laser can see
         valid = np.isfinite(ranges)
-        seen, angles = ranges[valid], angles[valid]
+        seen = ranges[valid]
         if self.history is not None:   # each beam from where the laser was at its instant
             xs, ys = xs[valid], ys[valid]
         world = np.empty((len(seen), 2))
-        world[:, 0] = xs + seen * np.cos(angles)
-        world[:, 1] = ys + seen * np.sin(angles)
+        world[:, 0] = xs + seen * cos_beam[valid]
+        world[:, 1] = ys + seen * sin_beam[valid]
         fraction = self.faults.laser_invalid
         if fraction > 0:
             count = int(round(fraction * spec.beams))

@@ -23,22 +23,29 @@ class Walker:
         self._starts = [tuple(p) for p in self.path[:-1].tolist()]
         self._dirs = [tuple(d) for d in (seg / self.lengths[:, None]).tolist()] if len(seg) else []
         self._cum = self.cumulative.tolist()
+        self._start = tuple(self.path[0].tolist())
 
-    def _point_at(self, d: float) -> tuple[np.ndarray, np.ndarray]:
+    def _point_at(self, d: float) -> tuple[tuple[float, float], tuple[float, float]]:
         """Position and unit walking direction at distance d along the path (0..total)."""
         i = min(max(bisect.bisect_right(self._cum, d) - 1, 0), len(self._dirs) - 1)
         (x, y), (dx, dy) = self._starts[i], self._dirs[i]
         along = d - self._cum[i]
-        return np.array((x + dx * along, y + dy * along)), np.array((dx, dy))
+        return (x + dx * along, y + dy * along), (dx, dy)
 
-    def state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Where the person is and which way they walk (zero vector for a person standing)."""
+    def where(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Where the person is and which way they walk (zero vector for a person standing), as
+        plain floats for the simulator's every sub-step."""
         if self.total == 0.0:
-            return self.path[0].copy(), np.zeros(2)
+            return self._start, (0.0, 0.0)
         if self.s <= self.total:
             return self._point_at(self.s)
-        position, direction = self._point_at(2.0 * self.total - self.s)
-        return position, -direction
+        position, (dx, dy) = self._point_at(2.0 * self.total - self.s)
+        return position, (-dx, -dy)
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """`where` as arrays."""
+        position, direction = self.where()
+        return np.array(position), np.array(direction)
 
     def advance(self, distance: float) -> None:
         if self.total > 0.0:

@@ -264,41 +264,48 @@ class Simulator:
     def step(self, dt: float) -> None:
         """One physics sub-step of dt seconds, then sensors and the judge."""
         self._apply_faults()
-        self._move_people(dt)
-        self._drive_robot(dt)
-        before = self.robot_body.position
+        body = self.robot_body
+        before = body.position   # one read each side of the physics step (a pymunk property call)
+        self._move_people(dt, before.x, before.y)
+        self._drive_robot(dt, body.angle)
         self.space.step(dt)
         self.time += dt
         self.doors.update(self.time)
-        self.odometry.integrate(*self.velocity, dt)
-        self.laser.record_pose(self.time, *self.robot_body.position, self.robot_body.angle)
-        moved = (self.robot_body.position - before).length
+        vx, vy, va = self.velocity.tolist()
+        self.odometry.integrate(vx, vy, va, dt)
+        after = body.position
+        self.laser.record_pose(self.time, after.x, after.y, body.angle)
+        moved = (after - before).length
         self.distance += moved
-        self.standstill.update(moved / dt, self.velocity[2], dt)
+        self.standstill.update(moved / dt, va, dt)
         self._judge()
         if not self.ended:
             self._publish_sensors()
 
-    def _drive_robot(self, dt: float) -> None:
-        limits = (self.settings.max_acc_xy * dt, self.settings.max_acc_xy * dt, self.settings.max_acc_a * dt)
-        self.velocity = np.array([v + max(-lim, min(lim, c - v)) for v, c, lim in zip(self.velocity, self.command, limits)])
-        c, s = math.cos(self.robot_body.angle), math.sin(self.robot_body.angle)
-        vx, vy, va = self.velocity
+    def _drive_robot(self, dt: float, angle: float) -> None:
+        """Accelerate the twist towards the command, within the limits, and set the body's
+        world-frame velocity from it (at the heading `angle`)."""
+        lim_xy, lim_a = self.settings.max_acc_xy * dt, self.settings.max_acc_a * dt
+        (vx, vy, va), (cx, cy, ca) = self.velocity.tolist(), self.command
+        vx += max(-lim_xy, min(lim_xy, cx - vx))
+        vy += max(-lim_xy, min(lim_xy, cy - vy))
+        va += max(-lim_a, min(lim_a, ca - va))
+        self.velocity = np.array((vx, vy, va))
+        c, s = math.cos(angle), math.sin(angle)
         self.robot_body.velocity = (c * vx - s * vy, s * vx + c * vy)
         self.robot_body.angular_velocity = va
 
-    def _move_people(self, dt: float) -> None:
+    def _move_people(self, dt: float, rx: float, ry: float) -> None:
+        """Each person walks on, unless the robot (centred at rx, ry) stands close ahead."""
         pause = self.settings.person_pause_distance
-        rx, ry = self.robot_body.position
         for person, walker, body in zip(self.scenario.people, self.walkers, self.people_bodies):
-            position, direction = walker.state()
-            ahead = (rx - position[0]) * direction[0] + (ry - position[1]) * direction[1] > 0.0
-            if not (ahead and self.robot_shape.point_query((position[0], position[1])).distance
-                    - person.radius < pause):
+            (px, py), (dx, dy) = walker.where()
+            ahead = (rx - px) * dx + (ry - py) * dy > 0.0
+            if not (ahead and self.robot_shape.point_query((px, py)).distance - person.radius < pause):
                 walker.advance(person.speed * dt)
-            target, _ = walker.state()
+            (tx, ty), _ = walker.where()
             bx, by = body.position
-            body.velocity = ((target[0] - bx) / dt, (target[1] - by) / dt)
+            body.velocity = ((tx - bx) / dt, (ty - by) / dt)
 
     def _judge(self) -> None:
         if self.space.shape_query(self.robot_shape):

@@ -17,6 +17,7 @@ from emc.config import replace
 from emc.geometry import Pose, wrap_angle
 from emc.perceptor.localize import (OUTSIDE, DistanceField, FitResult, align, build_distance_field, global_fit,
                                     map_segments, refine)
+from emc.perceptor.refine import refine_many
 from emc.perceptor.proximity import scan_points
 from sim.world import load_world
 
@@ -231,6 +232,24 @@ def test_refine_pulls_an_offset_pose_in_and_ignores_a_box(hospital):
     assert pos < 0.005 and heading < math.radians(0.3)
     assert 0.6 < share < 0.95          # the box's points are not on the map
     assert rms < 0.01                  # the others are, to the laser's noise
+
+
+@pytest.mark.parametrize("iterations", [None, 3])
+def test_refine_many_is_refine_from_each_start(hospital, iterations):
+    """The batch the global fit refines its candidates with steps every start together; each
+    must come out exactly as alone: converged, stopped for want of points on the map, or
+    still on its way (3 steps), near the truth or far off it."""
+    field, _ = hospital
+    points, truth = bench.first_scan_points(CONFIG, Pose(4.9, 2.5, 0.3), objects=[BOX])
+    rng = np.random.default_rng(4)
+    starts = [Pose(truth.x + float(dx), truth.y + float(dy), truth.a + float(da))
+              for dx, dy, da in rng.normal(0.0, (0.2, 0.2, 0.2), (12, 3))] + [Pose(-20.0, 0.0, 0.0)]
+    together = refine_many(points, field, starts, LOC, iterations)
+    alone = [refine(points, field, start, LOC, iterations) for start in starts]
+    assert [(p.as_tuple(), share, rms) for p, share, rms in together] == \
+           [(p.as_tuple(), share, rms) for p, share, rms in alone]
+    assert together[-1][1] == 0.0                                 # off the map: nothing to pull it
+    assert (errors(together[0][0], truth)[0] < 0.01) == (iterations is None)  # converged, or on its way
 
 
 def test_align_keeps_the_prediction_on_a_scan_that_is_not_the_map(hospital):

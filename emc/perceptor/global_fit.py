@@ -13,7 +13,7 @@ from scipy import ndimage
 from emc.config import LocalizeConfig
 from emc.geometry import Pose, wrap_angle
 from emc.perceptor.distance_field import DistanceField, _in_mask, _regions, _segment_distance
-from emc.perceptor.refine import refine
+from emc.perceptor.refine import refine, refine_many
 from emc.segments import point_segment_distance
 
 
@@ -236,8 +236,7 @@ def _fit(points: np.ndarray, field: DistanceField, area: np.ndarray | None, conf
         return none
 
     refined = []
-    for x, y, a in poses:
-        pose, _, _ = refine(score_pts, field, Pose(float(x), float(y), float(a)), config)
+    for pose, _, _ in refine_many(score_pts, field, [Pose(float(x), float(y), float(a)) for x, y, a in poses], config):
         if not _allowed(np.array([[pose.x, pose.y]]), field, area, config)[0]:
             continue  # refined out of the area (or out of the map): not an answer
         score, inl = _candidate_score(score_pts, field, pose, config, doors)

@@ -5,27 +5,13 @@ near face (`_residuals`)."""
 from __future__ import annotations
 
 import math
+from typing import Sequence
 
 import numpy as np
 
 from emc.config import LocalizeConfig
 from emc.geometry import Pose, wrap_angle
 from emc.perceptor.distance_field import OUTSIDE, DistanceField, _in_mask, _regions
-
-
-def _rotate(points: np.ndarray, c: float, s: float, x: float | None = None, y: float = 0.0) -> np.ndarray:
-    """points (N, 2) turned by the angle of cosine c and sine s, then moved by (x, y) when x is
-    given; filled column by column (np.column_stack costs more than the arithmetic on a few
-    hundred points)."""
-    px, py = points[:, 0], points[:, 1]
-    out = np.empty((len(points), 2))
-    if x is None:
-        out[:, 0] = c * px - s * py
-        out[:, 1] = s * px + c * py
-    else:
-        out[:, 0] = x + c * px - s * py
-        out[:, 1] = y + s * px + c * py
-    return out
 
 
 def _residuals(q: np.ndarray, dirs: np.ndarray, field: DistanceField, material: np.ndarray,
@@ -85,60 +71,99 @@ def refine(points: np.ndarray, field: DistanceField, initial: Pose, config: Loca
     corridor seen as two parallel walls) where they are.
     Returns (pose, share of points within inlier_distance, rms distance of those).
     """
+    return refine_many(points, field, [initial], config, iterations)[0]
+
+
+def refine_many(points: np.ndarray, field: DistanceField, initials: Sequence[Pose], config: LocalizeConfig,
+                iterations: int | None = None) -> list[tuple[Pose, float, float]]:
+    """`refine` from each of several initial poses, all stepped together: one residual
+    lookup a step for every pose still moving (the lookups cost more in calls than in
+    points), each pose's own arithmetic as `refine` alone would do it."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     rng = np.hypot(pts[:, 0], pts[:, 1])
     pts, rng = pts[rng > 1e-6], rng[rng > 1e-6]
-    x, y, a = initial.x, initial.y, initial.a
     if len(pts) == 0:
-        return initial, 0.0, math.inf
+        return [(initial, 0.0, math.inf) for initial in initials]
     unit = pts / rng[:, None]
     material = _regions(field, config.open_clearance)[0]
     n_iter = config.refine_iterations if iterations is None else int(iterations)
     k = config.huber
+    n = len(pts)
+    x = [p.x for p in initials]
+    y = [p.y for p in initials]
+    a = [p.a for p in initials]
     # two stages: points up to reject_distance pull the estimate in (odometry jumps, coarse
     # candidates), then only those within reject_tight finish it, so points near but not on
     # the map (a shut door between its jambs, a box by a wall) do not bias the answer
-    reject, tight_from = config.reject_distance, n_iter // 2
+    reject = [config.reject_distance] * len(initials)
+    tight_from = [n_iter // 2] * len(initials)
+    moving = list(range(len(initials)))
+    diagonal = np.arange(3)
     for it in range(n_iter):
-        if it >= tight_from:
-            reject = config.reject_tight
-        c, s = math.cos(a), math.sin(a)
-        q = _rotate(pts, c, s, x, y)     # the cosine and sine just taken, once
-        dirs = _rotate(unit, c, s)
-        r, g = _residuals(q, dirs, field, material, config)
+        if not moving:
+            break
+        for j in moving:
+            if it >= tight_from[j]:
+                reject[j] = config.reject_tight
+        q, dirs = _placed(pts, unit, [x[j] for j in moving], [y[j] for j in moving], [a[j] for j in moving])
+        r, g = _residuals(q.reshape(-1, 2), dirs.reshape(-1, 2), field, material, config)
+        r, g = r.reshape(len(moving), n), g.reshape(len(moving), n, 2)
         size = np.abs(r)
-        w = np.where(size < reject, k / np.maximum(size, k), 0.0)
-        total = w.sum()
-        if total < 3.0:
-            break
-        jac = np.empty((len(q), 3))
-        jac[:, :2] = g
-        jac[:, 2] = g[:, 1] * (q[:, 0] - x) - g[:, 0] * (q[:, 1] - y)
-        jw = jac * w[:, None]
-        hess = jw.T @ jac
-        grad = jw.T @ r
-        hess += np.diag(1e-3 * np.diag(hess) + 1e-4 * total)
-        try:
-            step = -np.linalg.solve(hess, grad)
-        except np.linalg.LinAlgError:
-            break
-        dxy = math.hypot(step[0], step[1])
-        if dxy > 0.1:              # never trust a linearisation more than 10 cm or ~6 deg out
-            step[:2] *= 0.1 / dxy
-        step[2] = max(-0.1, min(0.1, step[2]))
-        x, y, a = x + step[0], y + step[1], a + step[2]
-        dxy, da = math.hypot(step[0], step[1]), abs(step[2])
-        if reject == config.reject_tight:
-            if dxy < 1e-5 and da < 1e-5:
-                break
-        elif dxy < 1e-3 and da < 1e-3:
-            tight_from = it + 1    # roughly there: finish with the tight threshold
-    c, s = math.cos(a), math.sin(a)
-    q = _rotate(pts, c, s, x, y)     # the cosine and sine just taken, once
-    dirs = _rotate(unit, c, s)
-    size = np.abs(_residuals(q, dirs, field, material, config)[0])
-    inlier = size < config.inlier_distance
-    share = float(inlier.mean())
-    rms = float(np.sqrt(np.mean(size[inlier] ** 2))) if inlier.any() else math.inf
-    return Pose(float(x), float(y), float(wrap_angle(a))), share, rms
+        w = np.where(size < np.array([reject[j] for j in moving])[:, None], k / np.maximum(size, k), 0.0)
+        total = w.sum(axis=1)
+        jac = np.empty((len(moving), n, 3))
+        jac[:, :, :2] = g
+        jac[:, :, 2] = g[:, :, 1] * (q[:, :, 0] - np.array([x[j] for j in moving])[:, None]) \
+            - g[:, :, 0] * (q[:, :, 1] - np.array([y[j] for j in moving])[:, None])
+        jw = jac * w[:, :, None]
+        hess = np.matmul(jw.transpose(0, 2, 1), jac)
+        grad = np.matmul(jw.transpose(0, 2, 1), r[:, :, None])[:, :, 0]
+        hess[:, diagonal, diagonal] += 1e-3 * hess[:, diagonal, diagonal] + 1e-4 * total[:, None]
+        still = []
+        for row, j in enumerate(moving):
+            if total[row] < 3.0:
+                continue
+            try:
+                step = -np.linalg.solve(hess[row], grad[row])
+            except np.linalg.LinAlgError:
+                continue
+            dxy = math.hypot(step[0], step[1])
+            if dxy > 0.1:              # never trust a linearisation more than 10 cm or ~6 deg out
+                step[:2] *= 0.1 / dxy
+            step[2] = max(-0.1, min(0.1, step[2]))
+            x[j], y[j], a[j] = x[j] + step[0], y[j] + step[1], a[j] + step[2]
+            dxy, da = math.hypot(step[0], step[1]), abs(step[2])
+            if reject[j] == config.reject_tight:
+                if dxy < 1e-5 and da < 1e-5:
+                    continue
+            elif dxy < 1e-3 and da < 1e-3:
+                tight_from[j] = it + 1    # roughly there: finish with the tight threshold
+            still.append(j)
+        moving = still
+    q, dirs = _placed(pts, unit, x, y, a)
+    sizes = np.abs(_residuals(q.reshape(-1, 2), dirs.reshape(-1, 2), field, material, config)[0]).reshape(len(x), n)
+    out = []
+    for j, size in enumerate(sizes):
+        inlier = size < config.inlier_distance
+        share = float(inlier.mean())
+        rms = float(np.sqrt(np.mean(size[inlier] ** 2))) if inlier.any() else math.inf
+        out.append((Pose(float(x[j]), float(y[j]), float(wrap_angle(a[j]))), share, rms))
+    return out
+
+
+def _placed(pts: np.ndarray, unit: np.ndarray, x: list[float], y: list[float],
+            a: list[float]) -> tuple[np.ndarray, np.ndarray]:
+    """The robot-frame points (N, 2) and their unit beam directions at each of K poses:
+    (K, N, 2) map points and (K, N, 2) map directions (each pose's cosine and sine taken
+    once, as math does them)."""
+    c = np.array([math.cos(v) for v in a])[:, None]
+    s = np.array([math.sin(v) for v in a])[:, None]
+    px, py, ux, uy = pts[:, 0], pts[:, 1], unit[:, 0], unit[:, 1]
+    q = np.empty((len(a), len(pts), 2))
+    q[:, :, 0] = np.array(x)[:, None] + c * px - s * py
+    q[:, :, 1] = np.array(y)[:, None] + s * px + c * py
+    dirs = np.empty((len(a), len(pts), 2))
+    dirs[:, :, 0] = c * ux - s * uy
+    dirs[:, :, 1] = s * ux + c * uy
+    return q, dirs

@@ -252,6 +252,28 @@ def test_refine_many_is_refine_from_each_start(hospital, iterations):
     assert (errors(together[0][0], truth)[0] < 0.01) == (iterations is None)  # converged, or on its way
 
 
+def test_candidate_score_looks_only_at_faces_a_beam_can_reach_first():
+    """On a big map the score ray-casts only the faces nearer than the farthest point: the
+    same score and inliers as casting every face of the map, at poses all over it."""
+    from emc.perceptor.global_fit import _candidate_score, _first_hits
+    from sim.hospital_gen import generate_hospital
+    from sim.world import parse_world
+    world = parse_world(generate_hospital(3), "generated 3", "hospital")
+    field = build_distance_field(map_segments(world.map), LOC.resolution, LOC.margin)
+    rng = np.random.default_rng(2)
+    points = rng.uniform(-4.0, 4.0, (300, 2))
+    (xmin, ymin), (xmax, ymax) = field.segments.reshape(-1, 2).min(axis=0), field.segments.reshape(-1, 2).max(axis=0)
+    for x, y, a in rng.uniform((xmin, ymin, -math.pi), (xmax, ymax, math.pi), (20, 3)):
+        pose = Pose(float(x), float(y), float(a))
+        q = pose.transform_points(points)
+        d = field.lookup(q)
+        r = np.hypot(points[:, 0], points[:, 1])
+        through = r > _first_hits(np.array((x, y)), (q - (x, y)) / r[:, None], field.segments) + LOC.see_through
+        cost = np.where(through, LOC.truncate, np.minimum(d, LOC.truncate))
+        inlier = (d < LOC.inlier_distance) & ~through
+        assert _candidate_score(points, field, pose, LOC) == (float(cost.mean()), float(inlier.mean()))
+
+
 def test_align_keeps_the_prediction_on_a_scan_that_is_not_the_map(hospital):
     field, _ = hospital
     predicted = Pose(5.0, 2.5, 0.3)

@@ -205,7 +205,16 @@ def _candidate_score(points: np.ndarray, field: DistanceField, pose: Pose,
         ok = r > 1e-6
         dirs = (q[ok] - (pose.x, pose.y)) / r[ok, None]
         through = np.zeros(len(points), dtype=bool)
-        through[ok] = r[ok] > _first_hits(np.array((pose.x, pose.y)), dirs, field.segments) + config.see_through
+        # only a segment nearer than the farthest point can stop a beam short of its point
+        # (the first hit of a farther one is farther than any point): on a big map, a few
+        # of its faces
+        segments = field.segments
+        if ok.any():
+            lo, hi = segments.min(axis=1), segments.max(axis=1)
+            gap = np.maximum(np.maximum(lo - (pose.x, pose.y), (pose.x, pose.y) - hi), 0.0)
+            segments = segments[np.hypot(gap[:, 0], gap[:, 1]) <= r[ok].max()]
+        if len(segments):
+            through[ok] = r[ok] > _first_hits(np.array((pose.x, pose.y)), dirs, segments) + config.see_through
         cost[through] = config.truncate
         inlier &= ~through
     return float(cost.mean()), float(inlier.mean())

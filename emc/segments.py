@@ -39,3 +39,12 @@ def min_point_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
     if len(segments) == 0:
         return np.full(len(points), np.inf)
     return point_segment_distance(points[:, None, :], segments[None, :, 0], segments[None, :, 1]).min(axis=1)
+
+
+def faces_near(segments: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """The segments (K, 2, 2) whose bounding box comes within `radius` of centre (per axis):
+    every segment within `radius` of it, and a few more, in their order. A prefilter that
+    keeps a big map's questions about the robot's surroundings to the faces there."""
+    lo, hi = segments.min(axis=1), segments.max(axis=1)
+    keep = np.all((lo <= np.asarray(centre) + radius) & (hi >= np.asarray(centre) - radius), axis=1)
+    return segments[keep]

@@ -33,6 +33,7 @@ from emc.perceptor import localize
 from emc.perceptor.features import identify
 from emc.perceptor.hospital_map import off_doorways, seen_open, shut_doorways
 from emc.perceptor.memory import with_hidden_side
+from emc.segments import faces_near, point_segment_distance
 from emc.perceptor.merge import merge
 from emc.perceptor.proximity import close_proximity, in_blind_sector, remembered_walls, scan_points
 from emc.perceptor.scan import fit_walls, scan_to_points
@@ -535,3 +536,24 @@ def test_the_fitted_hospital_perceptor_steps_on_any_scans(data):
 def test_the_fitted_hospital_perceptor_steps_on_a_scan_of_one_beam_or_none(beams):
     scan = dataclasses.replace(SINGLE_BEAM, ranges=SINGLE_BEAM.ranges[:beams])
     _fitted_hospital([scan, scan], [(0.0, 0.0, 0.0)] * 2)
+
+
+_COORD = st.floats(-20.0, 20.0, allow_nan=False)
+
+
+@fast(200)
+@given(segments=st.lists(st.tuples(_COORD, _COORD, _COORD, _COORD), min_size=1, max_size=30),
+       centre=st.tuples(_COORD, _COORD), radius=st.floats(0.0, 10.0))
+def test_faces_near_keeps_every_segment_within_the_radius_in_order(segments, centre, radius):
+    """The prefilter of the memory behind the robot and of the fit's see-through check drops
+    only segments farther than the radius, and keeps the rest in their order."""
+    segs = np.array(segments, dtype=float).reshape(-1, 2, 2)
+    kept = faces_near(segs, np.array(centre), radius)
+    within = point_segment_distance(np.array(centre), segs[:, 0], segs[:, 1]) <= radius
+    rows, k = [], 0          # kept is segs with rows left out, in order: match each to the next equal row
+    for face in kept:
+        while not np.array_equal(segs[k], face):
+            k += 1
+        rows.append(k)
+        k += 1
+    assert set(np.flatnonzero(within).tolist()) <= set(rows)

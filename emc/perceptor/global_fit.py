@@ -14,7 +14,7 @@ from emc.config import LocalizeConfig
 from emc.geometry import Pose, wrap_angle
 from emc.perceptor.distance_field import DistanceField, _in_mask, _regions, _segment_distance
 from emc.perceptor.refine import refine, refine_many
-from emc.segments import point_segment_distance
+from emc.segments import faces_near, point_segment_distance
 
 
 @dataclass(frozen=True)
@@ -208,11 +208,7 @@ def _candidate_score(points: np.ndarray, field: DistanceField, pose: Pose,
         # only a segment nearer than the farthest point can stop a beam short of its point
         # (the first hit of a farther one is farther than any point): on a big map, a few
         # of its faces
-        segments = field.segments
-        if ok.any():
-            lo, hi = segments.min(axis=1), segments.max(axis=1)
-            gap = np.maximum(np.maximum(lo - (pose.x, pose.y), (pose.x, pose.y) - hi), 0.0)
-            segments = segments[np.hypot(gap[:, 0], gap[:, 1]) <= r[ok].max()]
+        segments = faces_near(field.segments, (pose.x, pose.y), float(r[ok].max())) if ok.any() else field.segments[:0]
         if len(segments):
             through[ok] = r[ok] > _first_hits(np.array((pose.x, pose.y)), dirs, segments) + config.see_through
         cost[through] = config.truncate

@@ -37,6 +37,7 @@ from emc.perceptor.proximity import close_proximity, remembered_walls, scan_poin
 from emc.perceptor.scan import fit_walls
 from emc.io import OdometryData
 from emc.perceptor.types import LocalMap
+from emc.segments import faces_near
 from emc.world_model import Mode, Status, WorldModel
 
 TIME_EPS = 1e-6  # s: stamps this close are one moment (both are sums of float sub-steps)
@@ -201,7 +202,9 @@ class Perceptor:
             parts.append(self._clutter_behind(world, radius))
         segments = None
         if world.map_from_zero is not None:
-            segments, to_robot = self._map_segments(world), world.map_pose.inverse()
+            # only the map's faces about the robot can come within the radius (a big map has hundreds)
+            segments = faces_near(self._map_segments(world), (world.map_pose.x, world.map_pose.y), radius)
+            to_robot = world.map_pose.inverse()
         elif world.local_map is not None:
             # only walls seen a moment ago: an older one was placed by an odometry that has drifted
             # since (a degree per full turn), and its ghost beside the true wall would narrow a

@@ -17,18 +17,11 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from emc.planner.roadmap import TOUCH, Roadmap, links_keep_clearance, min_segment_distance
-from emc.segments import min_point_distance, segment_distance
+from emc.segments import faces_near, min_point_distance, segment_distance
 
 FALLBACK_SHARES = (0.5, 0.0)  # when nothing is visible with `clearance`: these shares of it in turn
 FALLBACK_NODES = 3            # and then link only the nearest few nodes visible at that clearance
 MIN_WEIGHT = 1e-12            # a sparse matrix drops zero weights: a start on a node costs this
-
-
-def _faces_near(segments: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
-    """The segments (K, 2, 2) whose bounding box comes within `radius` of centre (per axis)."""
-    lo, hi = segments.min(axis=1), segments.max(axis=1)
-    keep = np.all((lo <= centre + radius) & (hi >= centre - radius), axis=1)
-    return segments[keep]
 
 
 def _pair(i: int, j: int) -> tuple[int, int]:
@@ -77,7 +70,7 @@ class Graph:
         # a thousand faces this is what keeps a plan cheap; all of them only if none is seen
         near = np.flatnonzero(np.linalg.norm(self.nodes - start, axis=1) <= self.reach)
         if len(near):
-            found, c = self._start_links(start, near, _faces_near(self.obstacles(), start, self.reach + self.clearance))
+            found, c = self._start_links(start, near, faces_near(self.obstacles(), start, self.reach + self.clearance))
             if len(found):
                 return found, c
         return self._start_links(start, np.arange(len(self.nodes)), self.obstacles())

@@ -62,12 +62,16 @@ def deskewed_points(ranges: np.ndarray, angles: np.ndarray, beam_times: np.ndarr
     """Beams (valid ones only) as points in the robot frame at `frame_time`: each beam from
     the pose the robot had at its own time, so a turning or driving robot sees straight
     walls, and a late scan lines up with where the robot is now."""
-    both = history.poses_at(np.append(beam_times, frame_time))    # one lookup for the beams and the frame
+    times = np.asarray(beam_times, dtype=float)
+    if len(times) and np.all(times == times[0]):
+        # a scan taken at one instant (no sweep), read late: one pose for every beam
+        times = times[:1]
+    both = history.poses_at(np.append(times, frame_time))    # one lookup for the beams and the frame
     poses, (fx, fy, fa) = both[:-1], both[-1]
     frame = Pose(float(fx), float(fy), float(fa))
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
     bx, by = ranges * np.cos(angles), ranges * np.sin(angles)
-    world = np.empty((len(poses), 2))
+    world = np.empty((len(ranges), 2))
     world[:, 0] = poses[:, 0] + c * bx - s * by
     world[:, 1] = poses[:, 1] + s * bx + c * by
     return frame.inverse().transform_points(world)

@@ -2,7 +2,7 @@
 trail; the map handed to the robot faint underneath, to show what differs.
 
 It does not import `sim`: the truth is duck-typed (`TruthLike`, which
-`sim.simulator.GroundTruth` provides). Each kind of thing is drawn its own way: walls black,
+`sim.truth.GroundTruth` provides). Each kind of thing is drawn its own way: walls black,
 cabinets filled and numbered, boxes as crossed grey squares, people as discs, a door shut
 for good as a solid bar across its doorway and a request door still shut as a dashed one.
 """
@@ -20,7 +20,7 @@ from emc.viz.trails import Trails
 
 
 class TruthLike(Protocol):
-    """What `sim.simulator.GroundTruth` provides; anything with these attributes will do."""
+    """What `sim.truth.GroundTruth` provides; anything with these attributes will do."""
     time: float
     pose: Pose
     footprint: np.ndarray                # (k, 2) world

@@ -224,6 +224,7 @@ class HospitalConfig:
     same_block_distance: float = rng(0.0, 10.0, lo_open=True)
     visit_margin: float = rng(0.0, 1.0, lo_open=True)
     visit_heading: float = rng(0.0, PI, lo_open=True)
+    visit_heading_max: float = rng(0.0, PI, lo_open=True)
 
 
 def colour() -> Any:

@@ -128,22 +128,30 @@ def test_wedged_between_a_wall_and_a_person_with_no_trail_the_robot_backs_off():
     assert np.min(np.hypot(*(seen - goal).T)) > CONFIG.drive.target_clearance   # to somewhere free
 
 
-def test_near_the_cabinet_the_last_pose_faces_the_front_from_where_the_robot_is():
-    """An arrival anywhere within the drive's tolerance of the visit pose must be a visit the
-    judge counts (the heading within 0.35 rad of the way to the front's midpoint). 9 cm beside
-    the visit pose the square's own heading is 0.3 rad off that way, so, nearly there, the
-    planner asks for the heading that faces the midpoint from where the robot stands."""
-    from emc.geometry import wrap_angle
+def arrived_beside_cabinet_3(offset: float) -> tuple[PathPlanner, WorldModel, np.ndarray, float]:
+    """The planner following its route to cabinet 3, planned from 0.3 m behind the visit pose,
+    one step with the robot `offset` m to the side of that pose on the square's heading: (the
+    planner, the world after the step, where the robot stands, the square's heading)."""
     from emc.planner.roadmap import cabinet_visit_pose
     gmap = world_at(Pose(), cabinet=3).global_map
     node, square_heading = cabinet_visit_pose(gmap, 3, CONFIG.hospital.visit_depth)
     back = node - 0.3 * np.array((math.cos(square_heading), math.sin(square_heading)))
     planner, world = PathPlanner(CONFIG), world_at(Pose(float(back[0]), float(back[1]), square_heading), cabinet=3)
     assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_DONE
-    beside = node + 0.09 * np.array((-math.sin(square_heading), math.cos(square_heading)))
+    beside = node + offset * np.array((-math.sin(square_heading), math.cos(square_heading)))
     world.pose = world.map_pose = Pose(float(beside[0]), float(beside[1]), square_heading)
     step(planner, world, Mode.PP_MODE_FOLLOW)
-    mid = gmap.cabinet_front(3).mean(axis=0)
+    return planner, world, beside, square_heading
+
+
+def test_near_the_cabinet_the_last_pose_faces_the_front_from_where_the_robot_is():
+    """An arrival anywhere within the drive's tolerance of the visit pose must be a visit the
+    judge counts (the heading within 0.35 rad of the way to the front's midpoint). 9 cm beside
+    the visit pose the square's own heading is 0.3 rad off that way, so, there, the planner
+    asks for the heading that faces the midpoint from where the robot stands."""
+    from emc.geometry import wrap_angle
+    _, world, beside, square_heading = arrived_beside_cabinet_3(0.09)
+    mid = world.global_map.cabinet_front(3).mean(axis=0)
     facing = math.atan2(mid[1] - beside[1], mid[0] - beside[0])
     assert abs(float(wrap_angle(square_heading - facing))) > 0.3       # the case this is about
     assert abs(float(wrap_angle(world.destination.a - facing))) < 1e-9
@@ -152,13 +160,15 @@ def test_near_the_cabinet_the_last_pose_faces_the_front_from_where_the_robot_is(
 def test_arrived_square_in_front_of_the_cabinet_the_robot_keeps_the_square_heading():
     """The turn to the midpoint is for an arrival far to one side only: 3 cm beside the visit
     pose the square's heading faces the front well within the judge's rule, and stays asked."""
-    from emc.planner.roadmap import cabinet_visit_pose
-    gmap = world_at(Pose(), cabinet=3).global_map
-    node, square_heading = cabinet_visit_pose(gmap, 3, CONFIG.hospital.visit_depth)
-    back = node - 0.3 * np.array((math.cos(square_heading), math.sin(square_heading)))
-    planner, world = PathPlanner(CONFIG), world_at(Pose(float(back[0]), float(back[1]), square_heading), cabinet=3)
+    _, world, _, square_heading = arrived_beside_cabinet_3(0.03)
+    assert world.destination.a == pytest.approx(square_heading)
+
+
+def test_a_new_plan_to_the_cabinet_asks_for_the_square_heading_again():
+    """The turn to the midpoint holds until the next plan only: planned again (a replan, or the
+    same cabinet later in the order), the robot arriving beside the pose is asked for the
+    square's heading until it has arrived there again."""
+    planner, world, beside, square_heading = arrived_beside_cabinet_3(0.09)
+    world.pose = world.map_pose = Pose(float(beside[0]), float(beside[1]), square_heading + 0.2)
     assert step(planner, world, Mode.PP_MODE_PLAN) == Status.STATE_DONE
-    near = node + 0.03 * np.array((-math.sin(square_heading), math.cos(square_heading)))
-    world.pose = world.map_pose = Pose(float(near[0]), float(near[1]), square_heading)
-    step(planner, world, Mode.PP_MODE_FOLLOW)
     assert world.destination.a == pytest.approx(square_heading)

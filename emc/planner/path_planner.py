@@ -146,6 +146,7 @@ class PathPlanner(BlockedModes):
             world.planner_status = Status.STATE_ERROR
             return
         self._route, self._index, self._from_node = route, 0, None
+        self._face_midpoint = None   # a new approach: arrived beside the visit pose, it turns again
         self._publish(world, pose)
         world.planner_status = Status.STATE_DONE
 
@@ -269,9 +270,7 @@ class PathPlanner(BlockedModes):
         inner = centre + (square - centre) * max(0.0, 1.0 - 2.0 * h.visit_margin / size)
         if not in_visit_square(np.array([[pose.x, pose.y]]), inner)[0]:
             return False
-        mid = world.global_map.cabinet_front(cabinet).mean(axis=0)
-        facing = math.atan2(mid[1] - pose.y, mid[0] - pose.x)
-        return abs(float(wrap_angle(facing - pose.a))) < h.visit_heading
+        return abs(float(wrap_angle(self._facing_front(world, pose) - pose.a))) < h.visit_heading
 
     def _next_node(self, world: WorldModel, pose: Pose) -> None:
         if self._route and self._index < len(self._route) - 1:
@@ -318,6 +317,31 @@ class PathPlanner(BlockedModes):
         world.next_node = poses[0] if poses else None
         world.destination = poses[-1] if poses else None
 
+    def _arrival_heading(self, world: WorldModel, pose: Pose, visit_xy: np.ndarray, end: float) -> float:
+        """The heading to arrive at the visit pose with: its own, square on to the front, unless
+        the robot has arrived by the drive's tolerance so far to one side that it would face
+        the front's midpoint worse than visit_heading_max (10 cm beside the visit pose, the
+        square's heading is 0.34 rad off the way there, the judge allows 0.35): from then on,
+        until the next plan, the way to the midpoint from where the robot stands."""
+        cabinet = world.current_cabinet
+        if self._face_midpoint == cabinet:
+            return self._facing_front(world, pose)
+        d = self.config.drive
+        if math.hypot(visit_xy[0] - pose.x, visit_xy[1] - pose.y) >= d.arrive_distance \
+                or abs(float(wrap_angle(end - pose.a))) >= d.arrive_heading:
+            return end                     # not arrived yet: the square's heading
+        facing = self._facing_front(world, pose)
+        if abs(float(wrap_angle(facing - pose.a))) < self.config.hospital.visit_heading_max:
+            return end                     # arrived facing the front well enough
+        self._face_midpoint = cabinet
+        return facing
+
+    @staticmethod
+    def _facing_front(world: WorldModel, pose: Pose) -> float:
+        """The heading from the robot to the current cabinet's front midpoint (the judge's)."""
+        mid = world.global_map.cabinet_front(world.current_cabinet).mean(axis=0)
+        return math.atan2(mid[1] - pose.y, mid[0] - pose.x)
+
     _hospital_modes = {
         Mode.PP_MODE_PLAN: _plan,
         Mode.PP_MODE_FOLLOW: _follow,
@@ -327,24 +351,6 @@ class PathPlanner(BlockedModes):
     }
 
     # ------------------------------------------------------------------ escape modes
-    def _arrival_heading(self, world: WorldModel, pose: Pose, visit_xy: np.ndarray, end: float) -> float:
-        """The heading to arrive at the visit pose with: its own, square on to the front, unless
-        the robot has arrived by the drive's tolerance so far to one side that it would face
-        the front's midpoint worse than visit_heading_max (10 cm beside the visit pose, the
-        square's heading is 0.34 rad off the way there, the judge allows 0.35): from then on,
-        for this cabinet, the way to the midpoint from where the robot stands."""
-        cabinet = world.current_cabinet
-        mid = world.global_map.cabinet_front(cabinet).mean(axis=0)
-        facing = math.atan2(mid[1] - pose.y, mid[0] - pose.x)
-        if self._face_midpoint != cabinet:
-            d = self.config.drive
-            arrived = math.hypot(visit_xy[0] - pose.x, visit_xy[1] - pose.y) < d.arrive_distance \
-                and abs(float(wrap_angle(end - pose.a))) < d.arrive_heading
-            if not (arrived and abs(float(wrap_angle(facing - pose.a))) >= self.config.hospital.visit_heading_max):
-                return end
-            self._face_midpoint = cabinet
-        return facing
-
     def _rotate(self, world: WorldModel, pose: Pose, entered: bool) -> None:
         if entered:
             self._turned, self._last_heading = 0.0, pose.a

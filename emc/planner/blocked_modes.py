@@ -2,7 +2,7 @@
 PP_MODE_RESETLINKS, and PP_MODE_EXPLORE on the map: giving way), and the robot's trail they
 go back along. A part of `PathPlanner` (path_planner.py), kept apart because it is a seam of
 its own: it works on the planner's graph, route and trail (`graph`, `_route`, `_index`,
-`_from_node`, `_leg_broken`, `_leg_blocked`, `_detour`, `_retreating`, `_trail`, `config`)
+`_from_node`, `_leg_broken`, `_leg_blocked`, `_detour`, `_retreating`, `_detour_heading`, `_trail`, `config`)
 and on `_break_shut_doors` and `_route_to_cabinet`, all of which PathPlanner sets up. Where
 to go when giving way is computed by the pure functions of give_way.py."""
 from __future__ import annotations
@@ -70,10 +70,15 @@ class BlockedModes:
         ahead, then along, past it — or, when it cannot be passed, go back along the trail,
         or, with no trail to go back on, step aside."""
         if entered or not self._detour:
-            self._detour, self._retreating = detour_points(pose, world.next_node, world.surroundings, self._trail,
-                                                           self.config)
+            self._detour, self._retreating, self._detour_heading = detour_points(
+                pose, world.next_node, world.surroundings, self._trail, self.config)
         here = np.array((pose.x, pose.y))
-        while len(self._detour) > 1 and np.hypot(*(self._detour[0] - here)) < self.config.hospital.pass_radius / 2:
+        # sideways through a gap: the robot turns on the spot first (its corners swing out by
+        # 2 cm beyond its width, too much in the gap), so the first point waits for the turn
+        turning = self._detour_heading is not None and \
+            abs(float(wrap_angle(self._detour_heading - pose.a))) > self.config.drive.arrive_heading
+        while len(self._detour) > 1 and not turning \
+                and np.hypot(*(self._detour[0] - here)) < self.config.hospital.pass_radius / 2:
             self._detour.pop(0)
         goal = self._detour[0]
         travel = float(wrap_angle(math.atan2(*(goal - here)[::-1]) - DIAGONAL)) \
@@ -81,6 +86,8 @@ class BlockedModes:
         # passing, the robot keeps facing the way it was going (what it passes stays in view);
         # going back, it faces where it goes
         heading = travel if self._retreating or len(self._detour) == 1 else pose.a
+        if self._detour_heading is not None:   # sideways through a gap: held until past it
+            heading = self._detour_heading
         world.next_node = Pose(float(goal[0]), float(goal[1]), heading)
         world.destination = Pose(float(self._detour[-1][0]), float(self._detour[-1][1]), world.next_node.a)
         world.path = [Pose(float(p[0]), float(p[1]), world.next_node.a) for p in self._detour]

@@ -1,8 +1,10 @@
 """Where the hospital robot goes when something that moves blocks its way (GIVE_WAY): past it
-on the side with room (first across, clear of what is ahead, then along), or back along its
-own trail far enough that whoever waits for it walks on, or, wedged in with no trail, back
-off where there is room, or step aside. Pure functions of the pose, the surroundings (robot
-frame) and the trail (map frame); the path planner (path_planner.py) owns the state."""
+on the side with room (first across, clear of what is ahead, then along), or, where that side
+is too narrow for PICO's 0.4 m width, turned sideways (it is 0.2 m long) through the gap, or
+back along its own trail far enough that whoever waits for it walks on, or, wedged in with no
+trail, back off where there is room, or step aside. Pure functions of the pose, the
+surroundings (robot frame) and the trail (map frame); the path planner (path_planner.py) owns
+the state."""
 from __future__ import annotations
 
 import math
@@ -18,10 +20,11 @@ DETOUR_START_OFFSET = 0.3  # m: a detour's legs start at most about this far fro
 
 
 def detour_points(pose: Pose, toward: Pose | None, surroundings: np.ndarray, trail: list[np.ndarray],
-                  config: Config) -> tuple[list[np.ndarray], bool]:
+                  config: Config) -> tuple[list[np.ndarray], bool, float | None]:
     """The waypoints (map frame) of the way round what blocks the robot at `pose` (map frame)
     on its way to `toward` (None: straight ahead), given its `surroundings` (robot frame) and
-    its `trail` on the map; and whether they lead back along the trail."""
+    its `trail` on the map; whether they lead back along the trail; and the heading to hold
+    all along them (None: the planner chooses, see blocked_modes._give_way)."""
     here = np.array((pose.x, pose.y))
     ahead = (np.array((toward.x, toward.y)) - here) if toward is not None \
         else np.array((math.cos(pose.a), math.sin(pose.a)))
@@ -66,12 +69,22 @@ def detour_points(pose: Pose, toward: Pose | None, surroundings: np.ndarray, tra
             if options:
                 shift, sign = min(options)
                 first = here + start + sign * side * shift
-                return ([here + start] if back > 0 else []) + [first, first + ahead * past], False
+                return ([here + start] if back > 0 else []) + [first, first + ahead * past], False, None
+        # too narrow for PICO's width either side: sideways, turned on the spot (backed off
+        # first if it has no room to turn where it stands)
+        for back in backs[backs <= behind - 0.05]:
+            start = -ahead * back
+            past = min(float(np.max(along[blockers])) + clearance + 0.3, seen_reach - back)
+            lane = sideways_lane(points - start, ahead, side, past, config)
+            if lane is not None:
+                offset, heading = lane
+                first = here + start + side * offset
+                return [here + start, first, first + ahead * past], False, heading
         retreat = retreat_points(trail, here, hospital.give_way_retreat, hospital.trail_spacing)
         if retreat:
             # no way past: go back the way the robot came, far enough that whoever waits for
             # it walks on, and try again from there
-            return retreat, True
+            return retreat, True, None
     left, right = room(side), room(-side)
     sign = 1.0 if left >= right else -1.0
     step = min(hospital.give_way_step, max(left, right) - 0.05)
@@ -83,8 +96,50 @@ def detour_points(pose: Pose, toward: Pose | None, surroundings: np.ndarray, tra
         runs = [room(d) for d in backs]
         k = int(np.argmax(runs))
         if runs[k] - 0.05 > max(step, 0.0):
-            return [here + backs[k] * min(hospital.give_way_retreat, runs[k] - 0.05)], False
-    return [here + sign * side * max(step, 0.0) - ahead * 0.1], False
+            return [here + backs[k] * min(hospital.give_way_retreat, runs[k] - 0.05)], False, None
+    return [here + sign * side * max(step, 0.0) - ahead * 0.1], False, None
+
+
+def footprint_run(points: np.ndarray, direction: np.ndarray, heading: float, margin: float) -> float:
+    """How far the footprint turned to `heading` and grown by `margin` may translate along the
+    unit `direction` from the origin before it meets one of `points` (all in one frame, the
+    map's axes about the robot)."""
+    c, s = math.cos(heading), math.sin(heading)
+    local = np.column_stack((points @ (c, s), points @ (-s, c)))
+    way = np.array((direction @ (c, s), direction @ (-s, c)))
+    return free_distance(local, way, FOOTPRINT_HALF_X + margin, FOOTPRINT_HALF_Y + margin)
+
+
+def sideways_lane(points: np.ndarray, ahead: np.ndarray, side: np.ndarray, past: float,
+                  config: Config) -> tuple[float, float] | None:
+    """A way past what blocks the robot for PICO turned sideways: across the way it is 0.2 m,
+    not 0.4 m (a person in a 1.2-1.6 m hallway leaves 0.4 m to the wall on one side).
+
+    `points` (N, 2): what the robot sees, relative to the spot it would turn on (map axes).
+    The robot turns there on the spot to face across the way, towards what it passes: that
+    stays in the laser's view (a person walks on once the robot is past them; facing the
+    wall instead, the robot of the 2019 map without nodes ran into one it remembered
+    standing), and so does the way along, at a right angle. The move across to the lane is
+    then backwards, blind and slow, so only lanes within `pass_side_reach` are tried: the
+    nearest, either side, where the footprint grown by `pass_side_margin` runs `past` metres
+    along. Returns (the lane's offset along `side`, the heading), or None when there is no
+    such lane or no room to turn on the spot."""
+    c = config
+    if len(points) and float(np.min(np.hypot(points[:, 0], points[:, 1]))) \
+            < math.hypot(FOOTPRINT_HALF_X + c.drive.guard_margin, FOOTPRINT_HALF_Y + c.drive.guard_margin):
+        return None
+    margin, step = c.hospital.pass_side_margin, c.hospital.pass_side_step
+    offsets = step * np.arange(1, int(c.hospital.pass_side_reach / step) + 1)
+    best = None
+    for sign in (1.0, -1.0):
+        heading = math.atan2(-sign * side[1], -sign * side[0])
+        across = footprint_run(points, sign * side, heading, margin)
+        for offset in offsets[offsets <= across]:
+            if footprint_run(points - sign * side * offset, ahead, heading, margin) >= past:
+                if best is None or offset < abs(best[0]):
+                    best = (sign * float(offset), heading)
+                break
+    return best
 
 
 def retreat_points(trail: list[np.ndarray], here: np.ndarray, distance: float, spacing: float) -> list[np.ndarray]:

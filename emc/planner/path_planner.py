@@ -59,6 +59,7 @@ class PathPlanner(BlockedModes):
         self._from_node: int | None = None       # the node last passed (None: from the start spot)
         self._detour: list[np.ndarray] = []      # waypoints round something that moves
         self._retreating = False                 # the detour goes back the way the robot came
+        self._detour_heading: float | None = None  # the heading held along the detour (sideways through a gap)
         self._trail: list[np.ndarray] = []       # where the robot drove on the map, newest last
         self._leg_broken: set[tuple[int, int]] = set()  # links broken on the way to this cabinet
         self._leg_blocked: list[np.ndarray] = []         # where the robot was blocked on the way there

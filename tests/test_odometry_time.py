@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from emc.config import load_config
 from emc.geometry import Pose
@@ -148,3 +150,26 @@ def test_a_scan_read_late_is_placed_where_it_was_taken():
     _tick(perceptor, world, 0.1, scan=_scan(0.04))          # taken at 0.04 (x = 0.02), read at 0.1 (x = 0.05)
     front = world.proximity[np.argmin(np.abs(np.arctan2(world.proximity[:, 1], world.proximity[:, 0])))]
     assert front[0] == pytest.approx(WALL_RANGE - 0.03, abs=0.01) and world.scan_age == pytest.approx(0.06)
+
+
+_stamp_steps = st.lists(st.floats(1e-4, 0.2), min_size=1, max_size=30)
+_coordinates = st.floats(-50.0, 50.0)
+_headings = st.floats(-10.0, 10.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(steps=_stamp_steps, data=st.data(), span=st.floats(0.05, 2.0), extrapolate=st.floats(0.0, 0.3),
+       ask=st.floats(-0.5, 7.0) | st.just(float("nan")))
+def test_the_scalar_pose_is_bit_for_bit_the_array_one(steps, data, span, extrapolate, ask):
+    """`xya_at` (scalar arithmetic, for a scan taken at one instant) gives exactly the bits of
+    `poses_at` (numpy) at any time, between, before and past the readings."""
+    h = OdometryHistory(span=span, extrapolate=extrapolate)
+    t = 0.0
+    for step in steps:
+        t += step
+        h.add(t, Pose(data.draw(_coordinates), data.draw(_coordinates), data.draw(_headings)))
+    t_ask = ask if math.isnan(ask) else ask * t / 6.0
+    for when in (t_ask, h._samples[0][0], h._samples[-1][0]):
+        expected = h.poses_at(np.array([when]))[0]
+        got = np.array(h.xya_at(when))
+        assert got.tobytes() == expected.tobytes()

@@ -8,6 +8,8 @@ oldest kept for anything older.
 """
 from __future__ import annotations
 
+import math
+from bisect import bisect_right
 from collections import deque
 
 import numpy as np
@@ -20,6 +22,7 @@ class OdometryHistory:
         self.span = span                # s of poses kept behind the newest
         self.extrapolate = extrapolate  # s the newest motion is carried on past the newest pose
         self._samples: deque[tuple[float, float, float, float]] = deque()
+        self._columns: tuple[list[float], ...] | None = None  # `_unwrapped()` until the next add
 
     def add(self, t: float, pose: Pose) -> None:
         if self._samples and t <= self._samples[-1][0]:
@@ -27,9 +30,11 @@ class OdometryHistory:
         self._samples.append((t, pose.x, pose.y, pose.a))
         while len(self._samples) > 2 and self._samples[1][0] < t - self.span:
             self._samples.popleft()
+        self._columns = None
 
     def clear(self) -> None:
         self._samples.clear()
+        self._columns = None
 
     @property
     def newest_time(self) -> float | None:
@@ -52,9 +57,58 @@ class OdometryHistory:
         out[:, 2] = wrap_angle(out[:, 2])
         return out
 
+    def xya_at(self, t: float) -> tuple[float, float, float]:
+        """x, y, a at one time (s), as `poses_at` gives them, in scalar arithmetic: a scan
+        taken at one instant asks for two poses, and numpy's per-call cost on arrays of one
+        is more than the work (the same operations in the same order: the same bits)."""
+        s = self._samples
+        if len(s) == 1:
+            return s[0][1], s[0][2], s[0][3]
+        stamps, xs, ys, heading = self._unwrapped()
+        newest = stamps[-1]
+        clipped = min(max(t, stamps[0]), newest + self.extrapolate)
+        last = bisect_right(stamps, clipped) - 1     # stamps[last] <= clipped < stamps[last + 1]
+        out = []
+        for column in (xs, ys, heading):
+            if clipped > newest:
+                rate = (column[-1] - column[-2]) / max(newest - stamps[-2], 1e-9)
+                out.append(column[-1] + rate * (clipped - newest))
+            else:
+                out.append(_interpolated(clipped, stamps, column, last))
+        return out[0], out[1], wrap_angle(out[2])
+
+    def _unwrapped(self) -> tuple[list[float], list[float], list[float], list[float]]:
+        """Stamps, x, y and the unwrapped heading of the samples, as `poses_at` makes them
+        (a tick asks for several poses between two readings: made once)."""
+        if self._columns is None:
+            s = self._samples
+            turns = [wrap_angle(s[k][3] - s[k - 1][3]) for k in range(1, len(s))]
+            unwrapped = turns[:1]                       # np.cumsum: the running sum from the first turn
+            for turn in turns[1:]:
+                unwrapped.append(unwrapped[-1] + turn)
+            self._columns = ([sample[0] for sample in s], [sample[1] for sample in s], [sample[2] for sample in s],
+                             [s[0][3] + 0.0] + [s[0][3] + u for u in unwrapped])
+        return self._columns
+
     def pose_at(self, t: float) -> Pose:
-        x, y, a = self.poses_at(np.array([t]))[0]
+        x, y, a = self.xya_at(t)
         return Pose(float(x), float(y), float(a))
+
+
+def _interpolated(x: float, xp: list[float], fp: list[float], j: int) -> float:
+    """np.interp at one x within [xp[0], xp[-1]], given xp[j] <= x < xp[j + 1] (or x ==
+    xp[-1]): numpy's own formula and its order of operations."""
+    if math.isnan(x):
+        return x
+    if j == len(xp) - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    value = slope * (x - xp[j]) + fp[j]
+    if math.isnan(value):                    # numpy tries the other end of the interval
+        value = slope * (x - xp[j + 1]) + fp[j + 1]
+        if math.isnan(value) and fp[j] == fp[j + 1]:
+            value = fp[j]
+    return value
 
 
 def deskewed_points(ranges: np.ndarray, angles: np.ndarray, beam_times: np.ndarray,
@@ -66,7 +120,9 @@ def deskewed_points(ranges: np.ndarray, angles: np.ndarray, beam_times: np.ndarr
     if len(times) and np.all(times == times[0]):
         # a scan taken at one instant (no sweep), read late: one pose for every beam
         times = times[:1]
-    both = history.poses_at(np.append(times, frame_time))    # one lookup for the beams and the frame
+        both = np.array([history.xya_at(float(times[0])), history.xya_at(frame_time)])
+    else:
+        both = history.poses_at(np.append(times, frame_time))    # one lookup for the beams and the frame
     poses, (fx, fy, fa) = both[:-1], both[-1]
     frame = Pose(float(fx), float(fy), float(fa))
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])

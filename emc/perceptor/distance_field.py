@@ -33,33 +33,49 @@ class DistanceField:
     segments: np.ndarray | None = None  # (S, 2, 2) the segments it was built from: global_fit
                                         # ray casts them to spot points seen through a wall
 
-    def _corners(self, points: np.ndarray):
-        """The four nodes around each map point (N, 2) and where in that cell it lies: the
-        corner distances d00, d01, d10, d11, the fractions fu (along x) and fv (along y),
-        and whether the point is on the grid."""
-        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    def __post_init__(self):
+        # per-field constants of every lookup, made once (each costs a numpy call a lookup)
         h, w = self.distance.shape
-        u = (pts[:, 0] - self.origin[0]) / self.resolution
-        v = (pts[:, 1] - self.origin[1]) / self.resolution
-        with np.errstate(invalid="ignore"):
-            inside = (u >= 0.0) & (u < w - 1) & (v >= 0.0) & (v < h - 1)
-        # non-finite points read OUTSIDE below; any cell will do for them meanwhile
-        # (np.where is several times cheaper than np.nan_to_num on these small arrays)
-        # (np.minimum/np.maximum: np.clip's Python wrapper costs more than the work here)
-        j0 = np.minimum(np.maximum(np.where(np.isfinite(u), u, 0.0), 0), w - 2).astype(np.intp)
-        i0 = np.minimum(np.maximum(np.where(np.isfinite(v), v, 0.0), 0), h - 2).astype(np.intp)
-        corners = self.distance.ravel()[(i0 * w + j0)[:, None] + np.array((0, 1, w, w + 1))]   # one gather
-        return corners[:, 0], corners[:, 1], corners[:, 2], corners[:, 3], u - j0, v - i0, inside
+        object.__setattr__(self, "_origin", np.array(self.origin, dtype=float))
+        object.__setattr__(self, "_flat", self.distance.ravel())
+        object.__setattr__(self, "_corner_offsets", np.array((0, 1, w, w + 1)))   # d00, d01, d10, d11
+        object.__setattr__(self, "_last_cell", np.array((w - 2.0, h - 2.0)))     # the last cell's corner (j, i)
+        object.__setattr__(self, "_cell_end", np.array((w - 1.0, h - 1.0)))      # where the last cell ends
+        object.__setattr__(self, "_node_end", np.array((float(w), float(h))))     # one past the last node
+
+    def _grid(self, points: np.ndarray) -> np.ndarray:
+        """(N, 2) grid coordinates (u along x, v along y, in cells) of map points (N, 2)."""
+        return (np.asarray(points, dtype=float).reshape(-1, 2) - self._origin) / self.resolution
+
+    def _corners(self, uv: np.ndarray):
+        """The four nodes around each point at grid coordinates uv (N, 2) and where in that
+        cell it lies: the corner distances d00, d01, d10, d11, the fractions fu (along x)
+        and fv (along y), and whether the point is on the grid. Both axes at once: the
+        calls cost more than the points."""
+        on_grid = (uv >= 0.0) & (uv < self._cell_end)
+        inside = on_grid[:, 0] & on_grid[:, 1]
+        # non-finite points read OUTSIDE below; any cell will do for them meanwhile (fmax and
+        # fmin drop a NaN; finite coordinates get the cell np.clip would give them)
+        cell = np.fmin(np.fmax(uv, 0.0), self._last_cell).astype(np.intp)
+        corners = self._flat[(cell[:, 1] * self.distance.shape[1] + cell[:, 0])[:, None] + self._corner_offsets]
+        fraction = uv - cell
+        return corners[:, 0], corners[:, 1], corners[:, 2], corners[:, 3], fraction[:, 0], fraction[:, 1], inside
 
     def _sample(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bilinear distance (N,) and its gradient (N, 2) at map points (N, 2)."""
-        d00, d01, d10, d11, fu, fv, inside = self._corners(points)
-        top = d00 + fu * (d01 - d00)      # along x at row i0
-        bottom = d10 + fu * (d11 - d10)   # along x at row i0 + 1
+        return self._sample_grid(self._grid(points))
+
+    def _sample_grid(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`_sample` at grid coordinates (N, 2) (`_grid`)."""
+        d00, d01, d10, d11, fu, fv, inside = self._corners(uv)
+        along_top, along_bottom = d01 - d00, d11 - d10
+        top = d00 + fu * along_top          # along x at row i0
+        bottom = d10 + fu * along_bottom    # along x at row i0 + 1
+        across = bottom - top
         grad = np.empty((len(fu), 2))
-        grad[:, 0] = ((1.0 - fv) * (d01 - d00) + fv * (d11 - d10)) / self.resolution
-        grad[:, 1] = (bottom - top) / self.resolution
-        dist = top + fv * (bottom - top)
+        grad[:, 0] = ((1.0 - fv) * along_top + fv * along_bottom) / self.resolution
+        grad[:, 1] = across / self.resolution
+        dist = top + fv * across
         if not inside.all():
             dist[~inside] = OUTSIDE
             grad[~inside] = 0.0
@@ -68,7 +84,7 @@ class DistanceField:
     def lookup(self, points: np.ndarray) -> np.ndarray:
         """(N,) distance at map points (N, 2), bilinear; outside the grid: `OUTSIDE`. The same
         numbers as `_sample`'s, without the gradient."""
-        d00, d01, d10, d11, fu, fv, inside = self._corners(points)
+        d00, d01, d10, d11, fu, fv, inside = self._corners(self._grid(points))
         top = d00 + fu * (d01 - d00)
         dist = top + fv * (d10 + fu * (d11 - d10) - top)
         if not inside.all():
@@ -187,13 +203,22 @@ def _regions(field: DistanceField, open_clearance: float) -> tuple[np.ndarray, n
 
 def _cells(field: DistanceField, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Flat index of the nearest grid node of each point (N, 2), and whether it is on the grid."""
-    h, w = field.distance.shape
-    j = np.rint((points[:, 0] - field.origin[0]) / field.resolution)
-    i = np.rint((points[:, 1] - field.origin[1]) / field.resolution)
-    ok = (i >= 0) & (i < h) & (j >= 0) & (j < w)
-    return np.where(ok, i * w + j, 0).astype(np.intp), ok
+    return _cells_grid(field, field._grid(points))
+
+
+def _cells_grid(field: DistanceField, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`_cells` at grid coordinates (N, 2) (`DistanceField._grid`), both axes at once."""
+    node = np.rint(uv)
+    on_grid = (node >= 0) & (node < field._node_end)
+    ok = on_grid[:, 0] & on_grid[:, 1]
+    return np.where(ok, node[:, 1] * field.distance.shape[1] + node[:, 0], 0).astype(np.intp), ok
 
 
 def _in_mask(field: DistanceField, mask: np.ndarray, points: np.ndarray) -> np.ndarray:
-    flat, ok = _cells(field, points)
+    return _in_mask_grid(field, mask, field._grid(points))
+
+
+def _in_mask_grid(field: DistanceField, mask: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Whether the nearest node of each point at grid coordinates uv (N, 2) is in `mask` (H, W)."""
+    flat, ok = _cells_grid(field, uv)
     return ok & mask.ravel()[flat]

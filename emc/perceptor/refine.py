@@ -11,7 +11,7 @@ import numpy as np
 
 from emc.config import LocalizeConfig
 from emc.geometry import Pose, wrap_angle
-from emc.perceptor.distance_field import OUTSIDE, DistanceField, _in_mask, _regions
+from emc.perceptor.distance_field import OUTSIDE, DistanceField, _in_mask, _in_mask_grid, _regions
 
 
 def _residuals(q: np.ndarray, dirs: np.ndarray, field: DistanceField, material: np.ndarray,
@@ -25,13 +25,14 @@ def _residuals(q: np.ndarray, dirs: np.ndarray, field: DistanceField, material: 
     matched to the face where its beam entered the material instead, with the signed
     distance to that face (negative: behind it). Without this, a scan shifted by a wall's
     thickness fits the far faces of the walls as well as the near ones."""
-    d, g = field._sample(q)
+    uv = field._grid(q)     # once for the distance and the material lookups
+    d, g = field._sample_grid(uv)
     if not material.any():
         return d, g
     # Inside the material with the nearest face behind (the beam's way back), that face is
     # the entry face and the distance to it is the residual as it is. Suspect: inside with
     # the nearest face ahead, or in the open with material just behind along the beam.
-    inside = _in_mask(field, material, q)
+    inside = _in_mask_grid(field, material, uv)
     ahead = inside & (np.einsum("ij,ij->i", dirs, g) < 0.0)
     back = ahead | (~inside & _in_mask(field, material, q - config.back_face * dirs))
     if not back.any():

@@ -75,8 +75,8 @@ def test_the_lookups_are_bit_for_bit_the_per_axis_ones(points):
         assert FIELD.lookup(points).tobytes() == _old_lookup(FIELD, points).tobytes()
         flat, ok = _cells(FIELD, points)       # an infinite point's index is garbage, masked by ok
         old_flat, old_ok = _old_cells(FIELD, points)
-    assert np.array_equal(ok, old_ok) and np.array_equal(flat[ok], old_flat[ok])
-    assert np.array_equal(_in_mask(FIELD, MASK, points), old_ok & MASK.ravel()[old_flat])
+        assert np.array_equal(ok, old_ok) and np.array_equal(flat[ok], old_flat[ok])
+        assert np.array_equal(_in_mask(FIELD, MASK, points), old_ok & MASK.ravel()[old_flat])
 
 
 @settings(max_examples=200, deadline=None)

@@ -15,8 +15,13 @@ def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance from points p to segments ab; all (..., 2), broadcast together."""
     ab = b - a
-    t = np.clip(((p - a) * ab).sum(axis=-1) / np.maximum((ab * ab).sum(axis=-1), 1e-300), 0.0, 1.0)
-    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
+    # the ufuncs themselves: np.clip's and np.linalg.norm's Python wrappers cost more than the
+    # work on the few segments of a tick (np.maximum differs from np.clip only in the sign of
+    # a zero t, which leaves a + t * ab as it is; norm is the root of the summed squares)
+    t = np.minimum(np.maximum(np.add.reduce((p - a) * ab, axis=-1)
+                              / np.maximum(np.add.reduce(ab * ab, axis=-1), 1e-300), 0.0), 1.0)
+    d = p - (a + t[..., None] * ab)
+    return np.sqrt(np.add.reduce(d * d, axis=-1))
 
 
 def segment_distance(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:

@@ -46,10 +46,19 @@ def min_point_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
     return point_segment_distance(points[:, None, :], segments[None, :, 0], segments[None, :, 1]).min(axis=1)
 
 
-def faces_near(segments: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+def face_bounds(segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K, 2) lower and (K, 2) upper corners of each segment's (K, 2, 2) bounding box: for
+    `faces_near` over segments that do not change (a map's faces), made once."""
+    return segments.min(axis=1), segments.max(axis=1)
+
+
+def faces_near(segments: np.ndarray, centre: np.ndarray, radius: float,
+               bounds: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """The segments (K, 2, 2) whose bounding box comes within `radius` of centre (per axis):
     every segment within `radius` of it, and a few more, in their order. A prefilter that
-    keeps a big map's questions about the robot's surroundings to the faces there."""
-    lo, hi = segments.min(axis=1), segments.max(axis=1)
-    keep = np.all((lo <= np.asarray(centre) + radius) & (hi >= np.asarray(centre) - radius), axis=1)
+    keeps a big map's questions about the robot's surroundings to the faces there. `bounds`:
+    `face_bounds(segments)`, if the caller keeps them."""
+    lo, hi = face_bounds(segments) if bounds is None else bounds
+    x, y = float(centre[0]), float(centre[1])
+    keep = (lo[:, 0] <= x + radius) & (lo[:, 1] <= y + radius) & (hi[:, 0] >= x - radius) & (hi[:, 1] >= y - radius)
     return segments[keep]

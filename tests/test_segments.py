@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from emc.segments import point_segment_distance
+from emc.segments import face_bounds, faces_near, point_segment_distance
 
 
 def _old_point_segment_distance(p, a, b):
@@ -32,3 +32,18 @@ def test_the_distance_is_bit_for_bit_the_clip_and_norm_one(points, data):
                       (points, points[::-1], points[::-1] * 0.5)):
         new, old = point_segment_distance(p, sa, sb), _old_point_segment_distance(p, sa, sb)
         assert new.shape == old.shape and new.tobytes() == old.tobytes()
+
+
+def _old_faces_near(segments, centre, radius):
+    lo, hi = segments.min(axis=1), segments.max(axis=1)
+    keep = np.all((lo <= np.asarray(centre) + radius) & (hi >= np.asarray(centre) - radius), axis=1)
+    return segments[keep]
+
+
+@settings(max_examples=300, deadline=None)
+@given(segments=hnp.arrays(float, st.tuples(st.integers(0, 20), st.just(2), st.just(2)), elements=_coordinate),
+       centre=st.tuples(_coordinate, _coordinate), radius=st.floats(0.0, 10.0))
+def test_faces_near_keeps_what_it_kept_with_and_without_the_kept_bounds(segments, centre, radius):
+    old = _old_faces_near(segments, centre, radius)
+    for bounds in (None, face_bounds(segments)):
+        assert np.array_equal(faces_near(segments, centre, radius, bounds), old)

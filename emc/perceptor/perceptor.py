@@ -37,7 +37,7 @@ from emc.perceptor.proximity import close_proximity, remembered_walls, scan_poin
 from emc.perceptor.scan import fit_walls
 from emc.io import OdometryData
 from emc.perceptor.types import LocalMap
-from emc.segments import faces_near
+from emc.segments import face_bounds, faces_near
 from emc.world_model import Mode, Status, WorldModel
 
 TIME_EPS = 1e-6  # s: stamps this close are one moment (both are sums of float sub-steps)
@@ -58,6 +58,7 @@ class Perceptor:
         self._points = np.empty((0, 2))          # this scan's valid beams, robot frame
         self._memory = Memory()                  # clutter seen and now behind the robot (zero frame)
         self._map_walls: np.ndarray | None = None  # the global map's walls and cabinets (S, 2, 2)
+        self._map_bounds: tuple[np.ndarray, np.ndarray] | None = None  # their bounding boxes (face_bounds)
         self._aligned_at: Pose | None = None     # the odometry pose (zero frame) of the last accepted alignment
         self._confirmed_at: Pose | None = None   # ... of the last scan that agreed with the estimate (accepted or
                                                  # consistent): tracking is lost only this far from it
@@ -203,7 +204,10 @@ class Perceptor:
         segments = None
         if world.map_from_zero is not None:
             # only the map's faces about the robot can come within the radius (a big map has hundreds)
-            segments = faces_near(self._map_segments(world), (world.map_pose.x, world.map_pose.y), radius)
+            walls = self._map_segments(world)
+            if self._map_bounds is None:
+                self._map_bounds = face_bounds(walls)
+            segments = faces_near(walls, (world.map_pose.x, world.map_pose.y), radius, self._map_bounds)
             to_robot = world.map_pose.inverse()
         elif world.local_map is not None:
             # only walls seen a moment ago: an older one was placed by an odometry that has drifted

@@ -25,16 +25,20 @@ def _residuals(q: np.ndarray, dirs: np.ndarray, field: DistanceField, material: 
     matched to the face where its beam entered the material instead, with the signed
     distance to that face (negative: behind it). Without this, a scan shifted by a wall's
     thickness fits the far faces of the walls as well as the near ones."""
-    uv = field._grid(q)     # once for the distance and the material lookups
-    d, g = field._sample_grid(uv)
     if not material.any():
-        return d, g
+        return field._sample(q)
+    # the points and the points back_face back along their beams on the grid at once: one
+    # material lookup for both (the calls cost more than the points)
+    n = len(q)
+    uv = field._grid(np.concatenate((q, q - config.back_face * dirs)))
+    d, g = field._sample_grid(uv[:n])
+    in_material = _in_mask_grid(field, material, uv)
+    inside, behind = in_material[:n], in_material[n:]
     # Inside the material with the nearest face behind (the beam's way back), that face is
     # the entry face and the distance to it is the residual as it is. Suspect: inside with
     # the nearest face ahead, or in the open with material just behind along the beam.
-    inside = _in_mask_grid(field, material, uv)
     ahead = inside & (np.einsum("ij,ij->i", dirs, g) < 0.0)
-    back = ahead | (~inside & _in_mask(field, material, q - config.back_face * dirs))
+    back = ahead | (~inside & behind)
     if not back.any():
         return d, g
     idx = np.nonzero(back)[0]

@@ -57,6 +57,7 @@ class PerceptorConfig:
     door_min_share: float = rng(0.0, 1.0)
     door_bin: float = rng(0.001, 1.0)                # divides (bins along a doorway)
     door_open_depth: float = rng(0.0, 10.0)
+    door_band_cell: float = rng(0.001, 10.0)
     map_every: int = rng(1, 10000)
     align_max_step: float = rng(0.0, 1.0, lo_open=True)     # divides
     align_max_turn: float = rng(0.0, PI, lo_open=True)

@@ -28,7 +28,7 @@ from emc.config import Config
 from emc.geometry import Pose, wrap_angle
 from emc.perceptor import localize
 from emc.perceptor.features import identify
-from emc.perceptor.hospital_map import off_doorways, seen_open, shut_doorways
+from emc.perceptor.hospital_map import DoorBand, door_band, off_doorways, seen_open, shut_doorways
 from emc.perceptor.locate import is_odometry_jump, locate, odometry_pose, rebased_zero
 from emc.perceptor.memory import Memory, recalled, remember, with_hidden_side
 from emc.perceptor.merge import is_confirmed, merge
@@ -59,6 +59,7 @@ class Perceptor:
         self._memory = Memory()                  # clutter seen and now behind the robot (zero frame)
         self._map_walls: np.ndarray | None = None  # the global map's walls and cabinets (S, 2, 2)
         self._map_bounds: tuple[np.ndarray, np.ndarray] | None = None  # their bounding boxes (face_bounds)
+        self._door_band: DoorBand | None = None    # the nodes near the global map's doorways (door_band)
         self._aligned_at: Pose | None = None     # the odometry pose (zero frame) of the last accepted alignment
         self._confirmed_at: Pose | None = None   # ... of the last scan that agreed with the estimate (accepted or
                                                  # consistent): tracking is lost only this far from it
@@ -235,6 +236,12 @@ class Perceptor:
             self._field = localize.build_distance_field(self._map_segments(world), c.resolution, c.margin)
         return self._field
 
+    def _doorway_band(self, world: WorldModel) -> DoorBand:
+        if self._door_band is None:
+            p = self.config.perceptor
+            self._door_band = door_band(world.global_map.door_segments(), p.door_tolerance, p.door_band_cell)
+        return self._door_band
+
     def _fit(self, world: WorldModel) -> None:
         """Fit on the first scan; while it is not unique, gather the scans of the turn (and of
         the turns from other spots the task manager moves it to) and try again every
@@ -280,7 +287,8 @@ class Perceptor:
         predicted = world.map_from_zero.compose(world.pose)
         doors = world.global_map.door_segments()
         if len(doors):
-            points = points[off_doorways(predicted.transform_points(points), doors, p.door_tolerance)]
+            points = points[off_doorways(predicted.transform_points(points), doors, p.door_tolerance,
+                                         self._doorway_band(world))]
         # a scan the map explains badly (a person right in front) right after a good alignment,
         # with the odometry hardly moved since, is clutter, not an odometry error worth a search
         moved = self._aligned_at is None or _moved_beyond(world.pose, self._aligned_at, p.search_after,
@@ -332,7 +340,8 @@ class Perceptor:
         doors = world.global_map.door_segments()
         if len(doors) and self._scans % p.door_every == 0:
             all_points = world.map_pose.transform_points(self._points)
-            shut = shut_doorways(all_points, doors, p.door_tolerance, p.door_min_share, p.door_bin)
+            shut = shut_doorways(all_points, doors, p.door_tolerance, p.door_min_share, p.door_bin,
+                                 self._doorway_band(world))
             opened = seen_open(world.map_from_zero.compose(self._scan_pose), doors, world.laser.angles(), world.laser.ranges.astype(float),
                                p.door_open_depth)
             world.shut_doors = (world.shut_doors | shut) - (opened - shut)

@@ -217,36 +217,38 @@ def sweep_is_clear(points: np.ndarray, velocity: np.ndarray, turn: float, horizo
     points (robot frame) `margin` clear of the footprint, or at least no closer to it than
     the closest is now: a robot already squeezed may move away, or slide along a wall it is
     close to (each wall point ahead comes closer as it passes, the wall does not)."""
-    if len(points) == 0 or horizon <= 0.0 or (not np.any(velocity) and turn == 0.0):
+    vx, vy = float(velocity[0]), float(velocity[1])   # plain floats for the per-step sums (the same numbers)
+    if len(points) == 0 or horizon <= 0.0 or (vx == 0.0 and vy == 0.0 and turn == 0.0):
         return True
     reach = math.hypot(half_x, half_y) + margin + float(np.hypot(*velocity)) * horizon
     near = points[np.hypot(points[:, 0], points[:, 1]) <= reach]
     if len(near) == 0:
         return True
-    closest = float(_distance_to_box(near[:, 0], near[:, 1], half_x, half_y).min())
     dt = horizon / steps
-    poses = np.empty((steps, 3))
+    poses = []
     x = y = a = 0.0
-    for k in range(steps):
+    for _ in range(steps):
         # the pose after each step of the constant twist (midpoint heading: exact enough at 5 steps)
         mid = a + 0.5 * turn * dt
-        x += (math.cos(mid) * velocity[0] - math.sin(mid) * velocity[1]) * dt
-        y += (math.sin(mid) * velocity[0] + math.cos(mid) * velocity[1]) * dt
+        x += (math.cos(mid) * vx - math.sin(mid) * vy) * dt
+        y += (math.sin(mid) * vx + math.cos(mid) * vy) * dt
         a += turn * dt
-        poses[k] = (x, y, a)
+        poses.append((x, y, a))
+    poses = np.array(poses)
     c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
     dx, dy = near[None, :, 0] - poses[:, 0, None], near[None, :, 1] - poses[:, 1, None]
     # the points as seen from each pose, and how close each comes
-    each = _distance_to_box(c * dx + s * dy, -s * dx + c * dy, half_x, half_y).min(axis=0)
-    later = float(each.min())
-    if later >= margin:
+    along_way = _distance_to_box(c * dx + s * dy, -s * dx + c * dy, half_x, half_y)     # (steps, points)
+    later = float(along_way.min())
+    if later >= margin:        # the common case: what it is now does not matter then
         return True
-    if later < closest - 1e-3:
+    now = _distance_to_box(near[:, 0], near[:, 1], half_x, half_y)
+    if later < float(now.min()) - 1e-3:
         return False
     # squeezed already (a point within the margin): the motion may bring other points as close
     # only if they belong to what squeezes it (the wall it slides along), not to something else
     # (a person behind the robot while a box is at its side)
-    now = _distance_to_box(near[:, 0], near[:, 1], half_x, half_y)
+    each = along_way.min(axis=0)
     enter = (now >= margin) & (each < margin)     # points the motion brings within the margin
     if not enter.any():
         return True

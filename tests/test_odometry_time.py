@@ -9,12 +9,14 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 from emc.config import load_config
 from emc.geometry import Pose
 from emc.io import LaserData, OdometryData
 from emc.perceptor.locate import is_odometry_jump, locate, rebased_zero
 from emc.perceptor.odometry_history import OdometryHistory, deskewed_points
+from emc.perceptor.proximity import beam_trig, scan_points
 from emc.perceptor.perceptor import Perceptor
 from emc.world_model import Mode, Twist, WorldModel
 
@@ -173,3 +175,24 @@ def test_the_scalar_pose_is_bit_for_bit_the_array_one(steps, data, span, extrapo
         expected = h.poses_at(np.array([when]))[0]
         got = np.array(h.xya_at(when))
         assert got.tobytes() == expected.tobytes()
+
+
+@settings(max_examples=100, deadline=None)
+@given(beams=st.integers(2, 1100), angle_min=st.floats(-3.2, 0.0), increment=st.floats(1e-4, 0.01),
+       data=st.data())
+def test_scan_points_from_the_kept_beam_trig_are_the_bits_of_cos_and_sin_of_the_valid_beams(beams, angle_min,
+                                                                                          increment, data):
+    ranges = data.draw(hnp.arrays(np.float32, beams, elements=st.floats(0.0, 12.0, width=32)
+                                  | st.sampled_from([np.inf, -np.inf, np.nan])))
+    scan = LaserData(0.01, 10.0, angle_min, angle_min + increment * (beams - 1), increment, 0.0, ranges)
+    r = ranges.astype(float)
+    valid = np.isfinite(r) & (r >= scan.range_min) & (r <= scan.range_max)
+    a = scan.angles()[valid]
+    expected = np.column_stack((r[valid] * np.cos(a), r[valid] * np.sin(a)))
+    assert scan_points(scan).tobytes() == expected.tobytes()
+    assert scan_points(scan).tobytes() == expected.tobytes()      # from the cache
+    h = _history([(0.0, 0.0, 0.0, 0.0), (0.1, 0.05, 0.01, 0.2)])
+    cos, sin = beam_trig(scan)
+    times = np.linspace(0.0, 0.05, int(valid.sum()))
+    assert (deskewed_points(r[valid], None, times, h, 0.1, (cos[valid], sin[valid])).tobytes()
+            == deskewed_points(r[valid], a, times, h, 0.1).tobytes())

@@ -111,11 +111,13 @@ def _interpolated(x: float, xp: list[float], fp: list[float], j: int) -> float:
     return value
 
 
-def deskewed_points(ranges: np.ndarray, angles: np.ndarray, beam_times: np.ndarray,
-                    history: OdometryHistory, frame_time: float) -> np.ndarray:
+def deskewed_points(ranges: np.ndarray, angles: np.ndarray | None, beam_times: np.ndarray,
+                    history: OdometryHistory, frame_time: float,
+                    directions: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Beams (valid ones only) as points in the robot frame at `frame_time`: each beam from
     the pose the robot had at its own time, so a turning or driving robot sees straight
-    walls, and a late scan lines up with where the robot is now."""
+    walls, and a late scan lines up with where the robot is now. `directions`: the cosine
+    and sine of the angles, if the caller has them (the angles are not needed then)."""
     times = np.asarray(beam_times, dtype=float)
     if len(times) and np.all(times == times[0]):
         # a scan taken at one instant (no sweep), read late: one pose for every beam
@@ -126,7 +128,8 @@ def deskewed_points(ranges: np.ndarray, angles: np.ndarray, beam_times: np.ndarr
     poses, (fx, fy, fa) = both[:-1], both[-1]
     frame = Pose(float(fx), float(fy), float(fa))
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    bx, by = ranges * np.cos(angles), ranges * np.sin(angles)
+    cos, sin = (np.cos(angles), np.sin(angles)) if directions is None else directions
+    bx, by = ranges * cos, ranges * sin
     world = np.empty((len(ranges), 2))
     world[:, 0] = poses[:, 0] + c * bx - s * by
     world[:, 1] = poses[:, 1] + s * bx + c * by

@@ -33,7 +33,7 @@ from emc.perceptor.locate import is_odometry_jump, locate, odometry_pose, rebase
 from emc.perceptor.memory import Memory, recalled, remember, with_hidden_side
 from emc.perceptor.merge import is_confirmed, merge
 from emc.perceptor.odometry_history import OdometryHistory, deskewed_points
-from emc.perceptor.proximity import close_proximity, remembered_walls, scan_points
+from emc.perceptor.proximity import beam_trig, close_proximity, remembered_walls, scan_points
 from emc.perceptor.scan import fit_walls
 from emc.io import OdometryData
 from emc.perceptor.types import LocalMap
@@ -134,7 +134,8 @@ class Perceptor:
         valid = np.isfinite(ranges) & (ranges >= scan.range_min) & (ranges <= scan.range_max)
         beams = np.flatnonzero(valid)
         times = scan.timestamp + scan.time_increment * beams
-        return deskewed_points(ranges[valid], scan.angles()[valid], times, self._history, self._pose_time)
+        cos, sin = beam_trig(scan)
+        return deskewed_points(ranges[valid], None, times, self._history, self._pose_time, (cos[valid], sin[valid]))
 
     def _carry_points(self, world: WorldModel, moved_from: Pose) -> None:
         """No new scan this tick: what the drive steers by is carried into the new robot frame

@@ -11,13 +11,38 @@ from emc.io import LaserData
 from emc.segments import point_segment_distance
 
 
+# (angle_min, angle_increment, beams) -> cosine and sine of the beams' angles (`beam_trig`)
+_BEAM_TRIG: dict[tuple[float, float, int], tuple[np.ndarray, np.ndarray]] = {}
+_BEAM_TRIG_KEPT = 8   # laser geometries remembered (one laser has one; a broken header makes more)
+
+
+def beam_trig(scan: LaserData) -> tuple[np.ndarray, np.ndarray]:
+    """Cosine and sine of every beam's angle (`scan.angles()`, read-only), computed once per
+    laser geometry: every scan of a laser has the same beams, and np.cos and np.sin give an
+    element the same bits whichever others are in the array with it."""
+    key = (scan.angle_min, scan.angle_increment, len(scan.ranges))
+    trig = _BEAM_TRIG.get(key)
+    if trig is None:
+        angles = scan.angles()
+        trig = (np.cos(angles), np.sin(angles))
+        for values in trig:
+            values.setflags(write=False)
+        if len(_BEAM_TRIG) >= _BEAM_TRIG_KEPT:
+            _BEAM_TRIG.clear()
+        _BEAM_TRIG[key] = trig
+    return trig
+
+
 def scan_points(scan: LaserData) -> np.ndarray:
     """Valid beams as (N, 2) points in the robot frame."""
     ranges = np.asarray(scan.ranges, dtype=float)
-    angles = scan.angles()
+    cos, sin = beam_trig(scan)
     valid = np.isfinite(ranges) & (ranges >= scan.range_min) & (ranges <= scan.range_max)
-    r, a = ranges[valid], angles[valid]
-    return np.column_stack((r * np.cos(a), r * np.sin(a)))
+    r = ranges[valid]
+    points = np.empty((len(r), 2))   # filled by column: np.column_stack costs more than the arithmetic
+    points[:, 0] = r * cos[valid]
+    points[:, 1] = r * sin[valid]
+    return points
 
 
 def close_proximity(points: np.ndarray, radius: float) -> np.ndarray:

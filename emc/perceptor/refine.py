@@ -90,7 +90,7 @@ def refine_many(points: np.ndarray, field: DistanceField, initials: Sequence[Pos
     pts, rng = pts[rng > 1e-6], rng[rng > 1e-6]
     if len(pts) == 0:
         return [(initial, 0.0, math.inf) for initial in initials]
-    unit = pts / rng[:, None]
+    beams = np.concatenate((pts, pts / rng[:, None]), axis=1)    # x, y and the unit beam direction
     material = _regions(field, config.open_clearance)[0]
     n_iter = config.refine_iterations if iterations is None else int(iterations)
     k = config.huber
@@ -104,14 +104,14 @@ def refine_many(points: np.ndarray, field: DistanceField, initials: Sequence[Pos
     reject = [config.reject_distance] * len(initials)
     tight_from = [n_iter // 2] * len(initials)
     moving = list(range(len(initials)))
-    diagonal = np.arange(3)
     for it in range(n_iter):
         if not moving:
             break
         for j in moving:
             if it >= tight_from[j]:
                 reject[j] = config.reject_tight
-        q, dirs = _placed(pts, unit, [x[j] for j in moving], [y[j] for j in moving], [a[j] for j in moving])
+        xs, ys = np.array([x[j] for j in moving]), np.array([y[j] for j in moving])
+        q, dirs = _placed(beams, xs, ys, [a[j] for j in moving])
         r, g = _residuals(q.reshape(-1, 2), dirs.reshape(-1, 2), field, material, config)
         r, g = r.reshape(len(moving), n), g.reshape(len(moving), n, 2)
         size = np.abs(r)
@@ -119,12 +119,12 @@ def refine_many(points: np.ndarray, field: DistanceField, initials: Sequence[Pos
         total = w.sum(axis=1)
         jac = np.empty((len(moving), n, 3))
         jac[:, :, :2] = g
-        jac[:, :, 2] = g[:, :, 1] * (q[:, :, 0] - np.array([x[j] for j in moving])[:, None]) \
-            - g[:, :, 0] * (q[:, :, 1] - np.array([y[j] for j in moving])[:, None])
+        jac[:, :, 2] = g[:, :, 1] * (q[:, :, 0] - xs[:, None]) - g[:, :, 0] * (q[:, :, 1] - ys[:, None])
         jw = jac * w[:, :, None]
         hess = np.matmul(jw.transpose(0, 2, 1), jac)
         grad = np.matmul(jw.transpose(0, 2, 1), r[:, :, None])[:, :, 0]
-        hess[:, diagonal, diagonal] += 1e-3 * hess[:, diagonal, diagonal] + 1e-4 * total[:, None]
+        diagonal = hess.reshape(len(moving), 9)[:, ::4]     # a view: no fancy indexing to read and write it
+        diagonal += 1e-3 * diagonal + 1e-4 * total[:, None]
         still = []
         for row, j in enumerate(moving):
             if total[row] < 3.0:
@@ -146,29 +146,31 @@ def refine_many(points: np.ndarray, field: DistanceField, initials: Sequence[Pos
                 tight_from[j] = it + 1    # roughly there: finish with the tight threshold
             still.append(j)
         moving = still
-    q, dirs = _placed(pts, unit, x, y, a)
+    q, dirs = _placed(beams, np.array(x), np.array(y), a)
     sizes = np.abs(_residuals(q.reshape(-1, 2), dirs.reshape(-1, 2), field, material, config)[0]).reshape(len(x), n)
     out = []
     for j, size in enumerate(sizes):
         inlier = size < config.inlier_distance
-        share = float(inlier.mean())
-        rms = float(np.sqrt(np.mean(size[inlier] ** 2))) if inlier.any() else math.inf
+        # the means as np.mean takes them (its sum over the count), without its Python wrapper
+        kept = size[inlier]
+        share = float(np.count_nonzero(inlier) / len(size))
+        rms = math.sqrt(float(np.add.reduce(kept ** 2) / len(kept))) if len(kept) else math.inf
         out.append((Pose(float(x[j]), float(y[j]), float(wrap_angle(a[j]))), share, rms))
     return out
 
 
-def _placed(pts: np.ndarray, unit: np.ndarray, x: list[float], y: list[float],
-            a: list[float]) -> tuple[np.ndarray, np.ndarray]:
-    """The robot-frame points (N, 2) and their unit beam directions at each of K poses:
-    (K, N, 2) map points and (K, N, 2) map directions (each pose's cosine and sine taken
-    once, as math does them)."""
-    c = np.array([math.cos(v) for v in a])[:, None]
-    s = np.array([math.sin(v) for v in a])[:, None]
-    px, py, ux, uy = pts[:, 0], pts[:, 1], unit[:, 0], unit[:, 1]
-    q = np.empty((len(a), len(pts), 2))
-    q[:, :, 0] = np.array(x)[:, None] + c * px - s * py
-    q[:, :, 1] = np.array(y)[:, None] + s * px + c * py
-    dirs = np.empty((len(a), len(pts), 2))
-    dirs[:, :, 0] = c * ux - s * uy
-    dirs[:, :, 1] = s * ux + c * uy
+def _placed(beams: np.ndarray, x: np.ndarray, y: np.ndarray, a: list[float]) -> tuple[np.ndarray, np.ndarray]:
+    """The robot-frame points and their unit beam directions, beams (N, 4) of x, y, ux, uy,
+    at each of K poses (x, y (K,) and the headings a): (K, N, 2) map points and (K, N, 2) map
+    directions (each pose's cosine and sine taken once, as math does them; every product
+    of the four columns with each in one operation)."""
+    c = np.array([math.cos(v) for v in a])[:, None, None]
+    s = np.array([math.sin(v) for v in a])[:, None, None]
+    cb, sb = c * beams, s * beams                                  # (K, N, 4)
+    q = np.empty((len(a), len(beams), 2))
+    q[:, :, 0] = x[:, None] + cb[:, :, 0] - sb[:, :, 1]
+    q[:, :, 1] = y[:, None] + sb[:, :, 0] + cb[:, :, 1]
+    dirs = np.empty((len(a), len(beams), 2))
+    dirs[:, :, 0] = cb[:, :, 2] - sb[:, :, 3]
+    dirs[:, :, 1] = sb[:, :, 2] + cb[:, :, 3]
     return q, dirs

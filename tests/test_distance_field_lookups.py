@@ -86,3 +86,45 @@ def test_the_corners_of_finite_points_are_the_per_axis_ones(points):
     new = FIELD._corners(FIELD._grid(finite))
     old = _old_corners(FIELD, finite)
     assert all(a.tobytes() == b.tobytes() for a, b in zip(new, old))
+
+
+
+def _old_regions(field: DistanceField, open_clearance: float):
+    """distance_field._regions as it was, with the per-region maximum by np.maximum.at."""
+    from scipy import ndimage
+    off = field.distance > 0.6 * field.resolution
+    labels, count = ndimage.label(off)
+    border = np.unique(np.concatenate((labels[0], labels[-1], labels[:, 0], labels[:, -1])))
+    widest = np.zeros(count + 1, dtype=np.float32)
+    if count:
+        with np.errstate(invalid="ignore"):
+            np.maximum.at(widest, labels.ravel(), field.distance.ravel())
+    widest[0] = 0.0
+    kind_material = widest < open_clearance
+    kind_material[0] = False
+    kind_material[border] = False
+    kind_inside = ~kind_material
+    kind_inside[0] = False
+    kind_inside[border] = False
+    if kind_inside.any():
+        kind_material[border] = True
+        kind_material[0] = False
+    material = kind_material[labels]
+    inside = kind_inside[labels]
+    if not inside.any():
+        inside = off & ~material
+    return material, inside
+
+
+@settings(max_examples=200, deadline=None)
+@given(distance=hnp.arrays(np.float32, st.tuples(st.integers(3, 14), st.integers(3, 14)),
+                           elements=st.sampled_from([np.float32(v) for v in (0.0, 0.01, 0.05, 0.1, 0.2, 0.3, np.nan)])),
+       open_clearance=st.sampled_from([0.05, 0.1, 0.15, 0.25]))
+def test_the_regions_are_those_of_the_per_region_maximum(distance, open_clearance):
+    """A region is material when no node of it is open_clearance from the walls: the same
+    regions as when its maximum distance was taken (NaN included)."""
+    from emc.perceptor.distance_field import _regions
+    field = DistanceField((0.0, 0.0), 0.05, distance)
+    material, inside = _regions(field, open_clearance)
+    old_material, old_inside = _old_regions(field, open_clearance)
+    assert np.array_equal(material, old_material) and np.array_equal(inside, old_inside)

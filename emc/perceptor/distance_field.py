@@ -178,11 +178,12 @@ def _regions(field: DistanceField, open_clearance: float) -> tuple[np.ndarray, n
     off = field.distance > 0.6 * field.resolution
     labels, count = ndimage.label(off)
     border = np.unique(np.concatenate((labels[0], labels[-1], labels[:, 0], labels[:, -1])))
-    widest = np.zeros(count + 1, dtype=np.float32)
-    if count:   # per region its widest point (ufunc.at: many times faster than ndimage.maximum here)
-        np.maximum.at(widest, labels.ravel(), field.distance.ravel())
-    widest[0] = 0.0
-    kind_material = widest < open_clearance
+    # a region is material when its widest point is narrower than open_clearance: when none of
+    # its nodes is that far from a wall (the regions holding such a node, found at once; a
+    # per-region maximum by np.maximum.at takes ten times as long on a hospital's grid)
+    wide = np.zeros(count + 1, dtype=bool)
+    wide[labels[~(field.distance < open_clearance)]] = True     # (NaN too, as its maximum would be)
+    kind_material = ~wide
     kind_material[0] = False
     kind_material[border] = False
     kind_inside = ~kind_material

@@ -122,7 +122,7 @@ def _old_regions(field: DistanceField, open_clearance: float):
        open_clearance=st.sampled_from([0.05, 0.1, 0.15, 0.25]))
 def test_the_regions_are_those_of_the_per_region_maximum(distance, open_clearance):
     """A region is material when no node of it is open_clearance from the walls: the same
-    regions as when its maximum distance was taken (NaN included)."""
+    regions as when its maximum distance was taken (NaN nodes included)."""
     from emc.perceptor.distance_field import _regions
     field = DistanceField((0.0, 0.0), 0.05, distance)
     material, inside = _regions(field, open_clearance)

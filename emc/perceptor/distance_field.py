@@ -182,7 +182,7 @@ def _regions(field: DistanceField, open_clearance: float) -> tuple[np.ndarray, n
     # its nodes is that far from a wall (the regions holding such a node, found at once; a
     # per-region maximum by np.maximum.at takes ten times as long on a hospital's grid)
     wide = np.zeros(count + 1, dtype=bool)
-    wide[labels[~(field.distance < open_clearance)]] = True     # (NaN too, as its maximum would be)
+    wide[labels[field.distance >= open_clearance]] = True   # (a NaN node is no region's: not > 0.6 res)
     kind_material = ~wide
     kind_material[0] = False
     kind_material[border] = False

@@ -27,15 +27,21 @@ from scipy.spatial import cKDTree
 SAME_SURFACE = 0.05  # m: points chained this close are one surface (a wall slid along), farther apart another
 
 
-def footprint_clearance(points: np.ndarray, half_x: float, half_y: float) -> tuple[np.ndarray, np.ndarray]:
-    """Distance from each point (robot frame) to the footprint rectangle, and the unit
-    vector from the rectangle's nearest point towards the point (zero inside)."""
+def _away_from_footprint(points: np.ndarray, half_x: float, half_y: float) -> tuple[np.ndarray, np.ndarray]:
+    """The vector from the footprint rectangle's nearest point to each point (robot frame),
+    and its length (zero inside)."""
     # by column, with np.minimum/np.maximum: on a few hundred points np.column_stack and
     # np.clip's wrapper cost more than the arithmetic (the same numbers)
     away = np.empty((len(points), 2))
     away[:, 0] = points[:, 0] - np.minimum(np.maximum(points[:, 0], -half_x), half_x)
     away[:, 1] = points[:, 1] - np.minimum(np.maximum(points[:, 1], -half_y), half_y)
-    dist = np.hypot(away[:, 0], away[:, 1])
+    return away, np.hypot(away[:, 0], away[:, 1])
+
+
+def footprint_clearance(points: np.ndarray, half_x: float, half_y: float) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from each point (robot frame) to the footprint rectangle, and the unit
+    vector from the rectangle's nearest point towards the point (zero inside)."""
+    away, dist = _away_from_footprint(points, half_x, half_y)
     with np.errstate(invalid="ignore", divide="ignore"):
         unit = np.where(dist[:, None] > 1e-9, away / dist[:, None], 0.0)
     return dist, unit
@@ -64,14 +70,17 @@ def repulsion(points: np.ndarray, half_x: float, half_y: float, influence: float
     1 each)."""
     if len(points) == 0:
         return np.zeros(2)
-    dist, unit = footprint_clearance(points, half_x, half_y)
+    away, dist = _away_from_footprint(points, half_x, half_y)
     near = (dist < influence) & (dist > 1e-6)
     if not np.any(near):
         return np.zeros(2)
-    magnitude = gain * (1.0 / dist[near] - 1.0 / influence)
+    # footprint_clearance's unit vectors, of the pushing points only (all farther than its 1e-9)
+    d = dist[near]
+    unit = away[near] / d[:, None]
+    magnitude = gain * (1.0 / d - 1.0 / influence)
     w = np.ones(len(magnitude)) if laser is None else beam_weights(points[near], laser, cap)
     # average rather than sum: a wall of 200 beams must not push 200 times harder than a pole
-    return -(unit[near] * (magnitude * w)[:, None]).sum(axis=0) / max(1.0, math.sqrt(float(w.sum())))
+    return -(unit * (magnitude * w)[:, None]).sum(axis=0) / max(1.0, math.sqrt(float(w.sum())))
 
 
 def beam_weights(points: np.ndarray, laser: tuple[float, float, float], cap: float) -> np.ndarray:
@@ -111,17 +120,21 @@ def free_distance(points: np.ndarray, direction: np.ndarray, half_x: float, half
     already inside the rectangle blocks only the directions that lead towards it."""
     if len(points) == 0:
         return math.inf
-    lo = np.full(len(points), -np.inf)
-    hi = np.full(len(points), np.inf)
+    # the entry and exit of each point's slab along the direction, intersected over the axes
+    # (None: unbounded yet; the first axis's slab is the intersection with an unbounded one)
+    lo = hi = None
     for axis, half in ((0, half_x), (1, half_y)):
         u = direction[axis]
         p = points[:, axis]
         if abs(u) < 1e-12:
-            hi = np.where(np.abs(p) <= half, hi, -np.inf)
+            hi = np.where(np.abs(p) <= half, np.inf if hi is None else hi, -np.inf)
         else:
             a, b = (p - half) / u, (p + half) / u
-            lo = np.maximum(lo, np.minimum(a, b))
-            hi = np.minimum(hi, np.maximum(a, b))
+            enter, leave = np.minimum(a, b), np.maximum(a, b)
+            lo = enter if lo is None else np.maximum(lo, enter)
+            hi = leave if hi is None else np.minimum(hi, leave)
+    lo = np.full(len(points), -np.inf) if lo is None else lo
+    hi = np.full(len(points), np.inf) if hi is None else hi
     ahead = (lo <= hi) & (hi >= 0.0)
     inside = ahead & (lo < 0.0)
     towards = points @ direction > 0.0

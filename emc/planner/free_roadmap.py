@@ -128,6 +128,21 @@ def narrow_nodes(cmap: ClearanceMap, spacing: float, low: float, high: float) ->
     return _block_pick(cmap, cells, spacing, narrowest=True)
 
 
+# m -> np.linspace(0, 1, m), read-only: the links' sample fractions (m is bounded by the longest link's samples)
+_UNIT_STEPS: dict[int, np.ndarray] = {}
+
+
+def _unit_steps(m: int) -> np.ndarray:
+    """np.linspace(0.0, 1.0, m), made once per m (its Python wrapper costs more than the
+    multiplications along a few dozen links)."""
+    steps = _UNIT_STEPS.get(m)
+    if steps is None:
+        steps = np.linspace(0.0, 1.0, m)
+        steps.setflags(write=False)
+        _UNIT_STEPS[m] = steps
+    return steps
+
+
 def raster_links_clear(cmap: ClearanceMap, a: np.ndarray, b: np.ndarray, need: np.ndarray,
                        near: float, end_a: np.ndarray, end_b: np.ndarray) -> np.ndarray:
     """(E,) bool: segment a[k]-b[k] keeps clearance need[k] at every sample on the raster,
@@ -140,20 +155,22 @@ def raster_links_clear(cmap: ClearanceMap, a: np.ndarray, b: np.ndarray, need: n
     if n == 0:
         return ok
     res = cmap.grid.resolution
-    length = np.linalg.norm(b - a, axis=1)
+    ab = b - a
+    length = np.sqrt(np.add.reduce(ab * ab, axis=1))   # np.linalg.norm's own sum, without its wrapper
     count = np.maximum(2, np.ceil(length / (SAMPLE_STEP * res)).astype(int) + 1)
     h, w = cmap.clear.shape
     flat_clear = cmap.clear.ravel()
     order = np.argsort(count, kind="stable")
+    sorted_count = count[order].tolist()   # plain ints for the chunking loop
     start = 0
     while start < n:   # chunks of links with similar sample counts: one rectangular array each
         stop = start + 1
         budget = _CHUNK
-        while stop < n and count[order[stop]] * (stop - start + 1) <= budget:
+        while stop < n and sorted_count[stop] * (stop - start + 1) <= budget:
             stop += 1
         idx = order[start:stop]
-        m = int(count[idx].max())
-        t = np.linspace(0.0, 1.0, m)[None, :]                                  # (1, M)
+        m = max(sorted_count[start:stop])
+        t = _unit_steps(m)[None, :]                                            # (1, M)
         px = a[idx, 0:1] + t * (b[idx, 0:1] - a[idx, 0:1])
         py = a[idx, 1:2] + t * (b[idx, 1:2] - a[idx, 1:2])
         j = np.rint((px - cmap.grid.origin[0]) / res).astype(np.intp)
@@ -161,10 +178,10 @@ def raster_links_clear(cmap: ClearanceMap, a: np.ndarray, b: np.ndarray, need: n
         inside = (i >= 0) & (i < h) & (j >= 0) & (j < w)
         got = np.where(inside, flat_clear[np.where(inside, i * w + j, 0)], 0.0)
         along = t * length[idx, None]                                          # metres from a
-        req = np.broadcast_to(need[idx, None], got.shape).copy()
         head = along < near
         tail = along > length[idx, None] - near
-        req = np.where(head, np.minimum(req, end_a[idx, None]), req)
+        need_k = need[idx, None]                       # (K, 1): broadcast by the first np.where
+        req = np.where(head, np.minimum(need_k, end_a[idx, None]), need_k)
         req = np.where(tail, np.minimum(req, end_b[idx, None]), req)
         ok[idx] = np.all(got >= req - 0.5 * math.sqrt(2) * res, axis=1)
         start = stop

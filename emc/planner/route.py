@@ -40,17 +40,19 @@ def points_along(start: np.ndarray, ahead: np.ndarray, step: float) -> tuple[np.
     strictly inside each leg (evenly spread), then the leg's end. Returns the points (M, 2),
     for each the index into `ahead` of the end of its leg, and whether it is that end."""
     points, legs, is_end = [], [], []
-    a = np.asarray(start, dtype=float).reshape(2)
-    for j, b in enumerate(np.asarray(ahead, dtype=float).reshape(-1, 2)):
-        n = int(np.hypot(*(b - a)) // step)
+    ends = np.asarray(ahead, dtype=float).reshape(-1, 2)
+    starts = np.vstack((np.asarray(start, dtype=float).reshape(1, 2), ends[:-1]))
+    # every leg's vector and how many points fit inside it at once (each as the leg alone gave it)
+    vectors = ends - starts
+    inner = (np.hypot(vectors[:, 0], vectors[:, 1]) // step).astype(int).tolist()
+    for j, (a, ab, b, n) in enumerate(zip(starts, vectors, ends, inner)):
         if n > 0:
-            points.append(a + (b - a) * (np.arange(1, n + 1) / (n + 1))[:, None])
+            points.append(a + ab * (np.arange(1, n + 1) / (n + 1))[:, None])
             legs += [j] * n
             is_end += [False] * n
         points.append(b[None])
         legs.append(j)
         is_end.append(True)
-        a = b
     if not points:
         return np.zeros((0, 2)), np.zeros(0, dtype=int), np.zeros(0, dtype=bool)
     return np.vstack(points), np.array(legs, dtype=int), np.array(is_end, dtype=bool)

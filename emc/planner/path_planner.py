@@ -286,20 +286,20 @@ class PathPlanner(BlockedModes):
         (route.diagonal_headings), the last one facing the cabinet."""
         nodes = self.graph.roadmap.nodes
         cabinet = world.current_cabinet
-        points = [nodes[node] for node in self._route[self._index:]]
+        # the path's points as one (K, 2) array (one gather: a stack of K rows costs more than the path)
+        points = nodes[self._route[self._index:]] if self._index < len(self._route) else np.zeros((0, 2))
         cut = self._cut_point()
         if cut is not None:
-            points.insert(0, cut)
+            points = np.concatenate((np.reshape(cut, (1, 2)), points))
         end = None
-        if points and cabinet is not None and self._route:
+        if len(points) and cabinet is not None and self._route:
             # stand in the visit square facing the front, far enough out to turn
             if cabinet not in self._visit_poses:   # the path is published every tick; the pose is the map's
                 self._visit_poses[cabinet] = cabinet_visit_pose(world.global_map, cabinet,
                                                                 self.config.hospital.visit_depth)
             xy, end = self._visit_poses[cabinet]
-            xy = xy.copy()
-            points[-1] = xy
-        legs = np.diff(np.vstack([[pose.x, pose.y], *points]), axis=0) if points else np.zeros((0, 2))
+            points[-1] = xy      # into the gathered copy: the kept visit pose stays as it is
+        legs = np.diff(np.concatenate(([[pose.x, pose.y]], points)), axis=0) if len(points) else np.zeros((0, 2))
         free = len(points) - (1 if end is not None else 0)       # the legs whose heading is ours to choose
         travel = np.arctan2(legs[:free, 1], legs[:free, 0])
         # the path is published anew every tick: only the next few legs' choices matter now
@@ -313,7 +313,9 @@ class PathPlanner(BlockedModes):
                 end = cruise_heading(np.array((pose.x, pose.y)), points[-1], end, math.hypot(r.max_vx, r.max_vy),
                                      r.max_va, h.cruise_slack, DIAGONAL)
             headings.append(end)
-        poses = [Pose(float(xy[0]), float(xy[1]), float(wrap_angle(h))) for xy, h in zip(points, headings)]
+        # all headings wrapped in one operation (elementwise as one at a time), the points as floats
+        wrapped = wrap_angle(np.array(headings, dtype=float)).tolist()
+        poses = [Pose(x, y, a) for (x, y), a in zip(points.tolist(), wrapped)]
         world.path = poses
         world.next_node = poses[0] if poses else None
         world.destination = poses[-1] if poses else None

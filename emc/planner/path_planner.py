@@ -70,6 +70,7 @@ class PathPlanner(BlockedModes):
         self._scans = 0
         self.escape_legs = EscapeLegs(config.escape)
         self._visit_poses: dict[int, tuple[np.ndarray, float]] = {}   # cabinet -> its visit pose (fixed by the map)
+        self._inner_squares: dict[int, np.ndarray] = {}   # cabinet -> its visit square less visit_margin (ditto)
         self._face_midpoint: int | None = None   # the cabinet an arrival beside its visit pose turns to face
         self._pending_doors: frozenset[int] = frozenset()   # doorways seen shut that may still be asked
         self._cut: tuple[list[int], int, np.ndarray] | None = None   # (route, index, point): _cut_point
@@ -109,6 +110,7 @@ class PathPlanner(BlockedModes):
                            START_REACH_LINKS * self.config.roadmap.max_link_length)
         world.roadmap = roadmap
         self._visit_poses = {}
+        self._inner_squares = {}
 
     def _break_shut_doors(self, world: WorldModel) -> None:
         """Break the links through every doorway seen shut, except a doorway of the map not yet
@@ -265,10 +267,12 @@ class PathPlanner(BlockedModes):
         if cabinet is None or world.global_map is None:
             return False
         h = self.config.hospital
-        square = world.global_map.cabinet_visit_square(cabinet)
-        centre = square.mean(axis=0)
-        size = float(np.linalg.norm(square[1] - square[0]))
-        inner = centre + (square - centre) * max(0.0, 1.0 - 2.0 * h.visit_margin / size)
+        inner = self._inner_squares.get(cabinet)
+        if inner is None:   # asked every tick at the last node; the square is the map's
+            square = world.global_map.cabinet_visit_square(cabinet)
+            centre = square.mean(axis=0)
+            size = float(np.linalg.norm(square[1] - square[0]))
+            inner = self._inner_squares[cabinet] = centre + (square - centre) * max(0.0, 1.0 - 2.0 * h.visit_margin / size)
         if not in_visit_square(np.array([[pose.x, pose.y]]), inner)[0]:
             return False
         return abs(float(wrap_angle(self._facing_front(world, pose) - pose.a))) < h.visit_heading

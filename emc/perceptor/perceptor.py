@@ -174,15 +174,15 @@ class Perceptor:
                              self.config.features, world.rejected_doors)
         world.local_map = local
 
-    def _clutter_behind(self, world: WorldModel, radius: float) -> np.ndarray:
+    def _clutter_behind(self, world: WorldModel, radius: float, ranges: np.ndarray) -> np.ndarray:
         """Clutter seen before and now in the laser's blind sector, within `radius`: a box, a
         shut door or a person that the robot turned its back on is still there. Points on
         the global map's walls are left to the map once the robot is fitted on it; the rest
-        is remembered with its hidden side."""
+        is remembered with its hidden side. `ranges`: the distance of each of this scan's points."""
         p = self.config.perceptor
         reach = radius + p.memory_reach
         if self._scans % p.memory_every == 0:   # what the laser saw changes little from scan to scan
-            seen = self._points[np.hypot(self._points[:, 0], self._points[:, 1]) < reach][:: p.memory_stride]
+            seen = self._points[ranges < reach][:: p.memory_stride]
             if world.map_from_zero is not None and len(seen):
                 on_map = self._distance_field(world).lookup(world.map_pose.transform_points(seen)) < p.memory_off_map
                 seen = seen[~on_map]
@@ -197,12 +197,14 @@ class Perceptor:
         clutter seen a moment ago that is now behind the robot."""
         p = self.config.perceptor
         radius = p.surroundings_radius
-        parts = [close_proximity(self._points, radius)]
+        # each point's distance once, for close_proximity's filter and the clutter's (the same numbers)
+        ranges = np.hypot(self._points[:, 0], self._points[:, 1])
+        parts = [self._points[ranges <= radius]]
         if world.global_map is not None:
             # only where there is clutter the map does not know (boxes, people, shut doors): in
             # an escape room the local map's walls cover the blind sector, and smeared memories
             # of them (odometry lags a scan by up to one reading) would crowd a 0.55 m corridor
-            parts.append(self._clutter_behind(world, radius))
+            parts.append(self._clutter_behind(world, radius, ranges))
         segments = None
         if world.map_from_zero is not None:
             # only the map's faces about the robot can come within the radius (a big map has hundreds)

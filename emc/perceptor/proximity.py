@@ -64,15 +64,31 @@ def remembered_walls(walls_robot: np.ndarray, scan: LaserData, radius: float, sp
     if len(walls_robot) == 0:
         return np.empty((0, 2))
     # only walls that come within the radius of the robot (the origin) matter
-    close = point_segment_distance(np.zeros(2), walls_robot[:, 0], walls_robot[:, 1]) <= radius
-    a, ab = walls_robot[close, 0], walls_robot[close, 1] - walls_robot[close, 0]
-    if len(a) == 0:
+    close = walls_robot[point_segment_distance(_ORIGIN, walls_robot[:, 0], walls_robot[:, 1]) <= radius]
+    if len(close) == 0:
         return np.empty((0, 2))
+    a = close[:, 0]
+    ab = close[:, 1] - a
     lengths = np.hypot(ab[:, 0], ab[:, 1])
     counts = np.maximum(2, np.ceil(lengths / spacing).astype(int) + 1)
-    owner = np.repeat(np.arange(len(a)), counts)
-    first = np.repeat(np.cumsum(counts) - counts, counts)
-    t = (np.arange(counts.sum()) - first) / (counts[owner] - 1)
-    points = a[owner] + t[:, None] * ab[owner]
+    # each wall's samples at k / (count - 1), k = 0 .. count - 1: its fractions from the cache,
+    # its start and vector repeated for them (fewer calls than indexing every sample's wall)
+    t = np.concatenate([_fractions(count) for count in counts.tolist()])
+    points = np.repeat(a, counts, axis=0) + t[:, None] * np.repeat(ab, counts, axis=0)
     near = np.hypot(points[:, 0], points[:, 1]) <= radius
     return points[near & in_blind_sector(points, scan)]
+
+
+_ORIGIN = np.zeros(2)       # the robot, in its own frame
+_FRACTIONS: dict[int, np.ndarray] = {}   # count -> np.arange(count) / (count - 1), read-only
+
+
+def _fractions(count: int) -> np.ndarray:
+    """np.arange(count) / (count - 1): the places of a wall's count samples along it (count >= 2;
+    bounded by the longest wall within reach)."""
+    steps = _FRACTIONS.get(count)
+    if steps is None:
+        steps = np.arange(count) / (count - 1)
+        steps.setflags(write=False)
+        _FRACTIONS[count] = steps
+    return steps

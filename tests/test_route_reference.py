@@ -1,7 +1,9 @@
 """The shortcut look's helpers (emc/planner/route.py, free_roadmap.py) give what they gave
 before their per-call overheads were cut (the old code kept here as the reference):
 points_along with all legs' lengths at once, raster_links_clear with its sample fractions
-made once per count and its requirements broadcast."""
+made once per count and its requirements broadcast, straight_reach asking for the links in
+order and stopping at the first blocked one (each link with the sample count it had among
+all of them)."""
 from __future__ import annotations
 
 import math
@@ -11,8 +13,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from emc.planner.free_roadmap import SAMPLE_STEP, raster_links_clear
-from emc.planner.route import points_along
+from emc.free_space import Grid
+from emc.planner.free_roadmap import SAMPLE_STEP, ClearanceMap, raster_links_clear
+from emc.planner.roadmap import min_segment_distance
+from emc.planner.route import points_along, straight_reach
 
 
 def _old_points_along(start, ahead, step):
@@ -98,3 +102,27 @@ def test_the_raster_links_are_the_old_ones(clear, ends, data):
     end_b = data.draw(hnp.arrays(float, k, elements=st.sampled_from([0.05, 0.1, 0.3])))
     args = (_Map(clear), ends[:, :2], ends[:, 2:], need, 0.3, end_a, end_b)
     assert np.array_equal(raster_links_clear(*args), _old_raster_links_clear(*args))
+
+
+def _old_straight_reach(cmap, here, ahead, clearance, seen):
+    """route.straight_reach as it was: every link at once."""
+    if len(ahead) == 0:
+        return 0
+    starts = np.repeat(np.asarray(here, dtype=float).reshape(1, 2), len(ahead), axis=0)
+    own_here = np.full(len(ahead), min(clearance, float(cmap.at(starts[:1])[0])))
+    own_end = np.minimum(cmap.at(ahead), clearance)
+    clear = _old_raster_links_clear(cmap, starts, ahead, np.full(len(ahead), clearance), clearance, own_here, own_end)
+    if len(seen):
+        clear &= min_segment_distance(starts, ahead, seen) > clearance
+    return int(np.argmin(clear)) if not clear.all() else len(clear)
+
+
+@settings(max_examples=300, deadline=None)
+@given(clear=hnp.arrays(np.float32, (40, 40), elements=st.sampled_from([np.float32(v) for v in (0.0, 0.2, 0.3, 0.5)])),
+       here=hnp.arrays(float, 2, elements=st.floats(0.0, 1.5)),
+       ahead=hnp.arrays(float, st.tuples(st.integers(0, 20), st.just(2)), elements=st.floats(-0.5, 2.5)),
+       seen=hnp.arrays(float, st.tuples(st.integers(0, 3), st.just(2), st.just(2)), elements=st.floats(-0.5, 2.5)),
+       clearance=st.sampled_from([0.1, 0.25]))
+def test_the_straight_reach_is_the_old_one(clear, here, ahead, seen, clearance):
+    cmap = ClearanceMap(Grid((-0.5, -0.5), 0.075, clear.shape), clear, np.ones(clear.shape, dtype=bool))
+    assert straight_reach(cmap, here, ahead, clearance, seen) == _old_straight_reach(cmap, here, ahead, clearance, seen)

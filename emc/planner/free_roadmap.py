@@ -143,11 +143,35 @@ def _unit_steps(m: int) -> np.ndarray:
     return steps
 
 
+def link_samples(a: np.ndarray, b: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """(E,) lengths of the links a[k]-b[k] ((E, 2) each) and (E,) how many samples
+    `raster_links_clear` takes along each: those of its chunk (links of similar sample
+    counts, taken together up to _CHUNK samples) are all sampled as often as its longest."""
+    ab = np.asarray(b, dtype=float).reshape(-1, 2) - np.asarray(a, dtype=float).reshape(-1, 2)
+    length = np.sqrt(np.add.reduce(ab * ab, axis=1))   # np.linalg.norm's own sum, without its wrapper
+    count = np.maximum(2, np.ceil(length / (SAMPLE_STEP * resolution)).astype(int) + 1)
+    samples = np.empty(len(count), dtype=int)
+    order = np.argsort(count, kind="stable")
+    sorted_count = count[order].tolist()   # plain ints for the chunking loop
+    start, n = 0, len(count)
+    while start < n:
+        stop = start + 1
+        while stop < n and sorted_count[stop] * (stop - start + 1) <= _CHUNK:
+            stop += 1
+        samples[order[start:stop]] = max(sorted_count[start:stop])
+        start = stop
+    return length, samples
+
+
 def raster_links_clear(cmap: ClearanceMap, a: np.ndarray, b: np.ndarray, need: np.ndarray,
-                       near: float, end_a: np.ndarray, end_b: np.ndarray) -> np.ndarray:
+                       near: float, end_a: np.ndarray, end_b: np.ndarray,
+                       samples: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """(E,) bool: segment a[k]-b[k] keeps clearance need[k] at every sample on the raster,
     except within `near` of an end whose own clearance end_* is less, where it need only
-    keep that (a link may come straight at a cabinet's node, not skim along its front)."""
+    keep that (a link may come straight at a cabinet's node, not skim along its front).
+    `samples`: `link_samples` of these links, if the caller has them (a link's answer
+    depends on its own data and its sample count only: a caller may ask for a few links
+    of a longer list with their counts in that list)."""
     a = np.asarray(a, dtype=float).reshape(-1, 2)
     b = np.asarray(b, dtype=float).reshape(-1, 2)
     n = len(a)
@@ -155,36 +179,29 @@ def raster_links_clear(cmap: ClearanceMap, a: np.ndarray, b: np.ndarray, need: n
     if n == 0:
         return ok
     res = cmap.grid.resolution
-    ab = b - a
-    length = np.sqrt(np.add.reduce(ab * ab, axis=1))   # np.linalg.norm's own sum, without its wrapper
-    count = np.maximum(2, np.ceil(length / (SAMPLE_STEP * res)).astype(int) + 1)
+    length, count = link_samples(a, b, res) if samples is None else samples
     h, w = cmap.clear.shape
     flat_clear = cmap.clear.ravel()
-    order = np.argsort(count, kind="stable")
-    sorted_count = count[order].tolist()   # plain ints for the chunking loop
-    start = 0
-    while start < n:   # chunks of links with similar sample counts: one rectangular array each
-        stop = start + 1
-        budget = _CHUNK
-        while stop < n and sorted_count[stop] * (stop - start + 1) <= budget:
-            stop += 1
-        idx = order[start:stop]
-        m = max(sorted_count[start:stop])
-        t = _unit_steps(m)[None, :]                                            # (1, M)
-        px = a[idx, 0:1] + t * (b[idx, 0:1] - a[idx, 0:1])
-        py = a[idx, 1:2] + t * (b[idx, 1:2] - a[idx, 1:2])
-        j = np.rint((px - cmap.grid.origin[0]) / res).astype(np.intp)
-        i = np.rint((py - cmap.grid.origin[1]) / res).astype(np.intp)
-        inside = (i >= 0) & (i < h) & (j >= 0) & (j < w)
-        got = np.where(inside, flat_clear[np.where(inside, i * w + j, 0)], 0.0)
-        along = t * length[idx, None]                                          # metres from a
-        head = along < near
-        tail = along > length[idx, None] - near
-        need_k = need[idx, None]                       # (K, 1): broadcast by the first np.where
-        req = np.where(head, np.minimum(need_k, end_a[idx, None]), need_k)
-        req = np.where(tail, np.minimum(req, end_b[idx, None]), req)
-        ok[idx] = np.all(got >= req - 0.5 * math.sqrt(2) * res, axis=1)
-        start = stop
+    counts = count.tolist()
+    for m in sorted(set(counts)):   # the links sampled m times: one rectangular array, in pieces of _CHUNK
+        same = np.flatnonzero(count == m)
+        per_piece = max(1, _CHUNK // m)
+        for first in range(0, len(same), per_piece):
+            idx = same[first:first + per_piece]
+            t = _unit_steps(m)[None, :]                                        # (1, M)
+            px = a[idx, 0:1] + t * (b[idx, 0:1] - a[idx, 0:1])
+            py = a[idx, 1:2] + t * (b[idx, 1:2] - a[idx, 1:2])
+            j = np.rint((px - cmap.grid.origin[0]) / res).astype(np.intp)
+            i = np.rint((py - cmap.grid.origin[1]) / res).astype(np.intp)
+            inside = (i >= 0) & (i < h) & (j >= 0) & (j < w)
+            got = np.where(inside, flat_clear[np.where(inside, i * w + j, 0)], 0.0)
+            along = t * length[idx, None]                                      # metres from a
+            head = along < near
+            tail = along > length[idx, None] - near
+            need_k = need[idx, None]                   # (K, 1): broadcast by the first np.where
+            req = np.where(head, np.minimum(need_k, end_a[idx, None]), need_k)
+            req = np.where(tail, np.minimum(req, end_b[idx, None]), req)
+            ok[idx] = np.all(got >= req - 0.5 * math.sqrt(2) * res, axis=1)
     return ok
 
 

@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from emc.geometry import wrap_angle
-from emc.planner.free_roadmap import ClearanceMap, raster_links_clear
+from emc.planner.free_roadmap import ClearanceMap, link_samples, raster_links_clear
 from emc.planner.roadmap import min_segment_distance
 from emc.segments import segment_distance
 
@@ -26,13 +26,29 @@ def straight_reach(cmap: ClearanceMap, here: np.ndarray, ahead: np.ndarray, clea
     there to turn. 0: head for the next node as planned."""
     if len(ahead) == 0:
         return 0
-    starts = np.repeat(np.asarray(here, dtype=float).reshape(1, 2), len(ahead), axis=0)
-    own_here = np.full(len(ahead), min(clearance, float(cmap.at(starts[:1])[0])))
+    n = len(ahead)
+    starts = np.repeat(np.asarray(here, dtype=float).reshape(1, 2), n, axis=0)
+    own_here = np.full(n, min(clearance, float(cmap.at(starts[:1])[0])))
     own_end = np.minimum(cmap.at(ahead), clearance)
-    clear = raster_links_clear(cmap, starts, ahead, np.full(len(ahead), clearance), clearance, own_here, own_end)
-    if len(seen):
-        clear &= min_segment_distance(starts, ahead, seen) > clearance
-    return int(np.argmin(clear)) if not clear.all() else len(clear)
+    need = np.full(n, clearance)
+    length, samples = link_samples(starts, ahead, cmap.grid.resolution)
+    # the links in order, the first one alone, then twice as many each time, until one is not
+    # clear: mostly the first is not (the robot is heading for the next node already), and
+    # each link's answer is the one all of them together would give (its own sample count)
+    done, size = 0, 1
+    while done < n:
+        links = slice(done, min(n, done + size))
+        clear = raster_links_clear(cmap, starts[links], ahead[links], need[links], clearance, own_here[links],
+                                   own_end[links], (length[links], samples[links]))
+        first = int(np.argmin(clear)) if not clear.all() else len(clear)   # the first the raster blocks
+        if len(seen) and first:        # ... or one before it that passes too close to what was seen
+            seen_clear = min_segment_distance(starts[done:done + first], ahead[done:done + first], seen) > clearance
+            if not seen_clear.all():
+                return done + int(np.argmin(seen_clear))
+        if first < len(clear):
+            return done + first
+        done, size = links.stop, 2 * size
+    return n
 
 
 def points_along(start: np.ndarray, ahead: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

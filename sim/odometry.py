@@ -64,7 +64,7 @@ class Odometry:
         if self.noise > 0:
             wheel = self._jac @ twist
             measured = measured + self._jac_inv @ (self.noise * np.abs(wheel) * self.noise_rng.standard_normal(3))
-        mvx, mvy, mva = measured
+        mvx, mvy, mva = measured.tolist()   # plain floats for the sums below (the same numbers)
         c, s = math.cos(self.a), math.sin(self.a)
         self.x += (c * mvx - s * mvy) * dt
         self.y += (s * mvx + c * mvy) * dt

@@ -303,22 +303,26 @@ class PathPlanner(BlockedModes):
                                                                 self.config.hospital.visit_depth)
             xy, end = self._visit_poses[cabinet]
             points[-1] = xy      # into the gathered copy: the kept visit pose stays as it is
-        legs = np.diff(np.concatenate(([[pose.x, pose.y]], points)), axis=0) if len(points) else np.zeros((0, 2))
+        before = np.empty_like(points)       # each point's predecessor on the way: np.diff's, without its wrapper
+        if len(points):
+            before[0] = (pose.x, pose.y)
+            before[1:] = points[:-1]
+        legs = points - before
         free = len(points) - (1 if end is not None else 0)       # the legs whose heading is ours to choose
         travel = np.arctan2(legs[:free, 1], legs[:free, 0])
         # the path is published anew every tick: only the next few legs' choices matter now
         horizon = self.config.hospital.heading_horizon
         near_end = end if free <= horizon else None
-        headings = list(diagonal_headings(travel[:horizon], pose.a, near_end, DIAGONAL)) + list(travel[horizon:] - DIAGONAL)
+        headings = [diagonal_headings(travel[:horizon], pose.a, near_end, DIAGONAL), travel[horizon:] - DIAGONAL]
         if end is not None:
             if free == 0:  # on the last leg: on the diagonal until it is time to turn to the cabinet
                 r, h = self.config.robot, self.config.hospital
                 end = self._arrival_heading(world, pose, points[-1], end)
                 end = cruise_heading(np.array((pose.x, pose.y)), points[-1], end, math.hypot(r.max_vx, r.max_vy),
                                      r.max_va, h.cruise_slack, DIAGONAL)
-            headings.append(end)
+            headings.append([end])
         # all headings wrapped in one operation (elementwise as one at a time), the points as floats
-        wrapped = wrap_angle(np.array(headings, dtype=float)).tolist()
+        wrapped = wrap_angle(np.concatenate(headings).astype(float)).tolist()
         poses = [Pose(x, y, a) for (x, y), a in zip(points.tolist(), wrapped)]
         world.path = poses
         world.next_node = poses[0] if poses else None

@@ -93,6 +93,22 @@ def edge_mix(true: np.ndarray, fraction: float, rng: np.random.Generator) -> np.
     return mixed
 
 
+class ScanHits:
+    """Where a scan's valid beams ended, in the world frame: the ground truth's laser points,
+    made only when asked (they are drawn, not read every scan)."""
+
+    def __init__(self, xs, ys, seen: np.ndarray, cos_beam: np.ndarray, sin_beam: np.ndarray, valid: np.ndarray):
+        self._parts = (xs, ys, seen, cos_beam, sin_beam, valid)   # beam origins, valid ranges, all beams' directions
+
+    def points(self) -> np.ndarray:
+        """(V, 2) world points of the valid beams."""
+        xs, ys, seen, cos_beam, sin_beam, valid = self._parts
+        world = np.empty((len(seen), 2))
+        world[:, 0] = xs + seen * cos_beam[valid]
+        world[:, 1] = ys + seen * sin_beam[valid]
+        return world
+
+
 class Laser:
     """When scans are taken and when they are read; what each beam sees is `cast`'s."""
 
@@ -152,9 +168,7 @@ class Laser:
         seen = ranges[valid]
         if self.history is not None:   # each beam from where the laser was at its instant
             xs, ys = xs[valid], ys[valid]
-        world = np.empty((len(seen), 2))
-        world[:, 0] = xs + seen * cos_beam[valid]
-        world[:, 1] = ys + seen * sin_beam[valid]
+        world = ScanHits(xs, ys, seen, cos_beam, sin_beam, valid)
         fraction = self.faults.laser_invalid
         if fraction > 0:
             count = int(round(fraction * spec.beams))

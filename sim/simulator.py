@@ -31,7 +31,7 @@ from sim import judge
 from sim.doors import Doors
 from sim.odometry import Odometry
 from sim.people import Walker
-from sim.sensors import EPS_T, Laser, OdometrySensor
+from sim.sensors import EPS_T, Laser, OdometrySensor, ScanHits
 from sim.settings import SimSettings
 from sim.truth import GroundTruth
 
@@ -164,7 +164,7 @@ class Simulator:
         self._odometry_jumps = sorted(sc.faults.odometry_jump, key=lambda f: f.t)
         self._laser: LaserData | None = None
         self._odom: OdometryData | None = None
-        self._last_scan_world = np.zeros((0, 2))
+        self._last_scan_world: ScanHits | None = None   # the last scan's hits (drawn in the ground truth)
         self._publish_sensors()
         self.clock = SimClock(self, realtime)
 
@@ -239,7 +239,9 @@ class Simulator:
         doors = self.doors.blocking()
         blocks = tuple(self.scenario.faults.block[i].polygon for i in sorted(self._block_shapes))
         return GroundTruth(self.time, self.true_pose(), self.footprint_world(), self._laser_segments().copy(),
-                           self._people(), self._last_scan_world, self.scenario.finish_line,
+                           self._people(),
+                           np.zeros((0, 2)) if self._last_scan_world is None else self._last_scan_world.points(),
+                           self.scenario.finish_line,
                            *self._truth_layout, objects=self._objects + blocks,
                            shut_doors=self.doors.segments(),
                            request_doors_shut=np.array([d in self.doors.request_doors for d in doors], dtype=bool))

@@ -258,3 +258,19 @@ def test_cast_nearest_of_overlapping_things_wins_and_behind_is_ignored():
     assert got[0] == pytest.approx(1.0, abs=1e-12)
     got = cast((0.0, 0.0), 0.0, 0.0, 0.1, 1, segments[1:], circles)
     assert got[0] == pytest.approx(3.5, abs=1e-12)
+
+
+def test_the_ground_truth_laser_points_are_where_the_valid_beams_end():
+    """The truth's scan points (made when asked, not every scan) lie at each valid beam's
+    range along its direction from the true pose, in the beams' order."""
+    sim = make_sim(square_room(4.0))
+    sim.run_until(0.5)
+    truth, scan = sim.truth(), sim._laser
+    ranges = scan.ranges.astype(float)
+    valid = np.isfinite(ranges)
+    p = truth.pose
+    # the scan's ranges are float32 roundings of the ones the points were made from
+    expected = np.column_stack((p.x + ranges[valid] * np.cos(p.a + scan.angles()[valid]),
+                                p.y + ranges[valid] * np.sin(p.a + scan.angles()[valid])))
+    assert truth.scan_points.shape == expected.shape
+    assert np.abs(truth.scan_points - expected).max() < 1e-5

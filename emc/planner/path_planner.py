@@ -137,6 +137,8 @@ class PathPlanner(BlockedModes):
         """A doorway seen shut, not asked yet, that the route crosses next, with the robot in
         front of it (route.door_in_front)."""
         pending = [d for d in sorted(world.shut_doors) if self._may_ask(world, d)]
+        if not pending:            # door_in_front's own answer then, without gathering the way
+            return None
         ahead = self.graph.roadmap.nodes[self._route[self._index:self._index + 2]]
         h = self.config.hospital
         return door_in_front(np.array((pose.x, pose.y)), ahead, world.global_map.door_segments(), pending,

@@ -54,10 +54,11 @@ def detour_points(pose: Pose, toward: Pose | None, surroundings: np.ndarray, tra
         # across (its own corners would sweep into it), back off a little first; then
         # along, past it, if nothing else (a box beside a person) is in the way there
         backs = hospital.pass_back_step * np.arange(hospital.pass_back_steps + 1)
-        behind = room(-ahead)
-        for back in backs[backs <= behind - 0.05]:
+        backs = backs[backs <= room(-ahead) - 0.05]
+        beyond = float(np.max(along[blockers])) + clearance + 0.3   # past what blocks, from where it stands
+        for back in backs:
             start = -ahead * back
-            past = float(np.max(along[blockers])) + clearance + 0.3 + back
+            past = beyond + back
             options = []
             for sign in (1.0, -1.0):
                 extent = float(np.max(sign * lateral[blockers]))   # how far the obstacle reaches to that side
@@ -72,9 +73,9 @@ def detour_points(pose: Pose, toward: Pose | None, surroundings: np.ndarray, tra
                 return ([here + start] if back > 0 else []) + [first, first + ahead * past], False, None
         # too narrow for PICO's width either side: sideways, turned on the spot (backed off
         # first if it has no room to turn where it stands)
-        for back in backs[backs <= behind - 0.05]:
+        for back in backs:
             start = -ahead * back
-            past = min(float(np.max(along[blockers])) + clearance + 0.3, seen_reach - back)
+            past = min(beyond, seen_reach - back)
             lane = sideways_lane(points - start, ahead, side, past, config)
             if lane is not None:
                 offset, heading = lane

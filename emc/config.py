@@ -80,6 +80,25 @@ class PerceptorConfig:
 
 
 @dataclass(frozen=True)
+class PeopleConfig:
+    every: int = rng(1, 1000)
+    reach: float = rng(0.0, 30.0, lo_open=True)
+    beam_stride: int = rng(1, 1000)
+    off_map: float = rng(0.0, 1.0)
+    join: float = rng(0.001, 1.0)                   # a blob's least radius is half of it
+    min_points: int = rng(1, 1000)
+    max_size: float = rng(0.0, 10.0, lo_open=True)
+    gate: float = rng(0.0, 10.0)
+    window: float = rng(0.0, 10.0, lo_open=True)
+    forget_after: float = rng(0.0, 60.0)
+    moving_speed: float = rng(0.0, 5.0)
+    walk_time: float = rng(0.0, 60.0)
+    shape_change: float = rng(0.0, 1.0)
+    straightness: float = rng(0.0, 1.0)
+    walker_size: float = rng(0.0, 2.0)
+
+
+@dataclass(frozen=True)
 class ScanConfig:
     gap_distance: float = rng(0.0, 10.0, lo_open=True)
     gap_ratio: float = rng(0.0, 100.0)
@@ -218,6 +237,20 @@ class HospitalConfig:
     door_request_margin: float = rng(0.0, 1.0, lo_open=True)
     door_wait: float = rng(0.0, 600.0, lo_open=True)
     door_request_cost: float = rng(0.0, 1000.0, lo_open=True)
+    yield_min_speed: float = rng(0.0, 5.0)
+    yield_crossing: float = rng(0.0, 10.0)
+    yield_look: float = rng(0.0, 100.0)
+    yield_step: float = rng(0.01, 1.0)               # points along the way = look / step
+    yield_lane_margin: float = rng(0.0, 1.0)
+    yield_lane_beyond: float = rng(0.0, 5.0)
+    yield_lane_spread: float = rng(0.0, 5.0)
+    yield_lane_step: float = rng(0.01, 1.0)          # lanes tried = spread / step
+    yield_robot_speed: float = rng(0.0, 5.0)
+    yield_pause_reach: float = rng(0.0, 10.0)
+    yield_aside: float = rng(0.0, 10.0)
+    yield_side_reach: float = rng(0.0, 10.0)
+    yield_back_reach: float = rng(0.0, 100.0)
+    yield_max_wait: float = rng(0.0, 600.0)
     door_open_chance: float = rng(0.0, 1.0)
     shortcut_nodes: int = rng(1, 1000)
     shortcut_clearance: float = rng(0.0, 2.0, lo_open=True)
@@ -284,6 +317,8 @@ class VizConfig:
     model_door_rejected: int = colour()
     model_exit: int = colour()
     model_proximity: int = colour()
+    model_walking: int = colour()
+    model_tracked: int = colour()
     model_free: int = colour()
     model_blocked: int = colour()
     model_path: int = colour()
@@ -332,6 +367,7 @@ class Config:
     loop: LoopConfig
     robot: RobotConfig
     perceptor: PerceptorConfig
+    people: PeopleConfig
     scan: ScanConfig
     merge: MergeConfig
     features: FeaturesConfig

@@ -36,6 +36,7 @@ class Mode(Enum):
     PP_MODE_DRIVE_TO_DOOR = "drive to door"
     PP_MODE_DRIVE_TO_EXIT = "drive to exit"
     PP_MODE_EXPLORE = "explore"             # our fallback: move to another spot of the room
+    PP_MODE_YIELD = "yield"                 # ours: wait where there is room for a person to come through
     # the drive's mode for a narrow mouth: as MODE_EXECUTE, and a turn that only takes the
     # footprint further from what is already within the guard margin stays allowed
     DC_MODE_SQUEEZE = "squeeze"
@@ -75,6 +76,7 @@ class WorldModel:
     global_map: GlobalMap | None = None       # the map handed to the robot (map frame)
     proximity: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))  # laser points near the robot (robot frame)
     surroundings: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))  # the same, farther out (for the planner)
+    people: list[Any] = field(default_factory=list)  # what the map does not explain, tracked (perceptor/people.py Track, map frame)
     zero_pose: Pose | None = None             # the first odometry reading: origin of the zero frame
     pose: Pose = field(default_factory=Pose)  # current pose in the zero frame (odometry)
     map_pose: Pose | None = None              # current pose on the global map; None until the first fit
@@ -103,6 +105,7 @@ class WorldModel:
     path: list[Pose] = field(default_factory=list)  # the optimal path ("next set of positions")
     next_node: Pose | None = None             # the drive controller's current target
     destination: Pose | None = None           # where the path ends (the next cabinet's node)
+    yield_to: int | None = None               # a person walking this way, met too narrow to pass them: wait (planner/oncoming.py)
     door_ahead: int | None = None             # a shut doorway of the route, the robot in front of it: ask
 
     # --- task manager ------------------------------------------------------------------

@@ -446,3 +446,22 @@ def test_save_png_round_trips(tmp_path):
     assert back is not None and np.array_equal(back, frame)
     with pytest.raises(ValueError, match="nowhere"):
         save_png(tmp_path / "nowhere" / "f.png", frame)
+
+
+def test_what_the_perceptor_tracks_is_drawn_moving_with_an_arrow_and_standing_as_a_ring():
+    from emc.perceptor.people import Track
+    from emc.visualization import draw_world_model
+    canvas = layout(BOUNDS, CONFIG).canvas
+    walker = Track(0, 1.0, 1.0, 0.0, 0.8, 0.2, 1.5, True, 0.5)        # moving north at 0.8 m/s
+    box = Track(1, 3.0, 1.0, 0.0, 0.0, 0.2, 1.5, False, None)
+    img = canvas.blank(bgr(CONFIG.model_background))
+    draw_world_model(img, canvas, _world(people=[walker, box]))
+
+    def has(xy, colour):
+        u, v = canvas.pixel(xy)
+        patch = img[v - 2:v + 3, u - 2:u + 3].astype(int)
+        return bool((np.abs(patch - np.array(bgr(colour))).max(axis=2) <= COLOUR_TOLERANCE).any())
+
+    assert has((1.2, 1.0), CONFIG.model_walking) and has((3.2, 1.0), CONFIG.model_tracked)   # their discs
+    assert has((1.0, 1.6), CONFIG.model_walking)          # the arrow to where the walker is in 1 s (y 1.8)
+    assert not has((3.0, 1.6), CONFIG.model_tracked)      # the box has none

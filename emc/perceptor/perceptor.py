@@ -33,6 +33,7 @@ from emc.perceptor.locate import is_odometry_jump, locate, odometry_pose, rebase
 from emc.perceptor.memory import Memory, recalled, remember, with_hidden_side
 from emc.perceptor.merge import is_confirmed, merge
 from emc.perceptor.odometry_history import OdometryHistory, deskewed_points
+from emc.perceptor.people import Track, blobs, track
 from emc.perceptor.proximity import beam_trig, close_proximity, remembered_walls, scan_points
 from emc.perceptor.scan import fit_walls
 from emc.io import OdometryData
@@ -68,6 +69,8 @@ class Perceptor:
         self._history = OdometryHistory(p.history_span, p.history_extrapolate)  # zero-frame poses a moment back
         self._pose_time: float | None = None     # the time of world.pose (its odometry reading's stamp)
         self._scan_pose: Pose | None = None      # zero-frame pose at which this scan was taken
+        self._tracks: list[Track] = []           # what the map does not explain, followed (map frame)
+        self._next_track = 0
 
     def step(self, world: WorldModel) -> None:
         mode = world.perceptor_mode
@@ -108,6 +111,8 @@ class Perceptor:
                         if self._scans % self.config.perceptor.align_every == 0:
                             self._align(world)
                         self._check_doors(world)
+                        if self._scans % self.config.people.every == 0:
+                            self._track_people(world)
             else:  # MODE_INIT: only this scan's points
                 world.proximity = close_proximity(self._points, self.config.perceptor.proximity_radius)
         if mode == Mode.PC_MODE_FIT:
@@ -189,6 +194,21 @@ class Perceptor:
             seen = with_hidden_side(seen, p.memory_depth, p.memory_depth_step)
             self._memory = remember(self._memory, world.pose, world.laser, seen, world.time, reach, p.memory_max_age)
         return recalled(self._memory, world.pose, world.laser, radius)
+
+    def _track_people(self, world: WorldModel) -> None:
+        """world.people: this scan's points within reach that the global map does not explain,
+        in blobs, matched to the tracks of the scans before (perceptor/people.py)."""
+        c = self.config.people
+        beams = self._points[::c.beam_stride]
+        points = beams[np.hypot(beams[:, 0], beams[:, 1]) <= c.reach]
+        here = world.map_pose            # the scan's points are in its robot frame (_scan_points)
+        on_map = here.transform_points(points) if len(points) else points
+        clutter = on_map[self._distance_field(world).lookup(on_map) > c.off_map] if len(on_map) else on_map
+        found = blobs(clutter, np.array((here.x, here.y)), c.join, c.min_points, c.max_size)
+        self._tracks, self._next_track = track(self._tracks, found, world.laser.timestamp, self._next_track,
+                                               c.gate, c.window, c.forget_after, c.moving_speed, c.walk_time,
+                                               c.shape_change, c.straightness, c.walker_size)
+        world.people = self._tracks
 
     def _remember_behind(self, world: WorldModel) -> None:
         """The surroundings (for the planner) and the proximity region (for the drive): this

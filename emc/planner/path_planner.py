@@ -36,6 +36,7 @@ from emc.planner import escape as geo
 from emc.planner.door_toll import door_toll
 from emc.planner.escape_legs import EscapeLegs
 from emc.planner.blocked_modes import BlockedModes
+from emc.planner.yield_mode import YieldMode
 from emc.planner.graph import Graph
 from emc.planner.roadmap import build_roadmap, cabinet_visit_pose, in_visit_square
 from emc.planner.route import (DIAGONAL, cruise_heading, diagonal_headings, door_in_front, points_along,
@@ -48,7 +49,7 @@ ROTATE_LEAD = 1.0  # rad: the rotate target stays this far ahead, so the turn go
 START_REACH_LINKS = 2.0  # the robot links to roadmap nodes within this many max_link_lengths first
 
 
-class PathPlanner(BlockedModes):
+class PathPlanner(BlockedModes, YieldMode):
     def __init__(self, config: Config):
         self.config = config
         self.escape = config.escape
@@ -75,6 +76,12 @@ class PathPlanner(BlockedModes):
         self._pending_doors: frozenset[int] = frozenset()   # doorways seen shut that may still be asked
         self._cut: tuple[list[int], int, np.ndarray] | None = None   # (route, index, point): _cut_point
         self._tolled_doors: frozenset[int] = frozenset()    # ... every one that was when a route was planned
+        self._yield_way: list[np.ndarray] | None = None  # yielding to a person (yield_mode.py): the way aside,
+        self._hold: list[np.ndarray] | None = None       # what is left of it (or where the robot stands),
+        self._aside = False                              # whether that is aside, off their line,
+        self._passing = False                            # driving the lane past them,
+        self._yield_since = 0.0                          # and since when
+        self._yielded: set[int] = set()          # the people (track idents) yielded to once already
 
     def step(self, world: WorldModel) -> None:
         mode = world.planner_mode
@@ -93,6 +100,8 @@ class PathPlanner(BlockedModes):
             self._rotate(world, pose, entered)
         elif mode == Mode.PP_MODE_EXPLORE:
             self._explore_step(world, pose, entered)
+        elif mode == Mode.PP_MODE_YIELD:
+            self._yield(world, pose, entered)
         elif mode == Mode.PP_MODE_DRIVE_TO_DOOR:
             self.escape_legs.drive_to_door(world, pose)
         elif mode == Mode.PP_MODE_DRIVE_TO_EXIT:
@@ -204,6 +213,7 @@ class PathPlanner(BlockedModes):
             self._shortcut(here)
         self._publish(world, pose)
         world.door_ahead = self._shut_door_ahead(world, pose)
+        self._check_oncoming(world, pose)
         if world.drive_status == Status.STATE_ERROR and world.door_ahead is None:
             world.planner_status = Status.STATE_ERROR
         elif self._index == last and (self._arrived(world.next_node, pose) or self._at_cabinet(world, pose)):

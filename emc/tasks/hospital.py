@@ -13,6 +13,11 @@
                                                    in front of a shut doorway of the
                                                    route, not asked yet                  → REQUEST_DOOR
                                                    blocked (a shut door, a box, a person)→ BREAK
+                                                   a person walking this way, to be met
+                                                   where there is no room to pass them   → YIELD
+    YIELD       execute       PP_MODE_YIELD        (aside, or where there is room) no one
+                                                   to wait for                           → FOLLOW
+                                                   yield_max_wait without that           → PLAN
     REQUEST_DOOR execute      idle (stand still)   ask once; it opened                   → PLAN
                                                    still shut after door_wait            → PLAN (round it)
     BREAK       execute       PP_MODE_BREAKLINKS   the link is broken                    → PLAN
@@ -62,6 +67,7 @@ class HospitalTaskManager(TableTaskManager):
             Phase("BREAK", E, Mode.PP_MODE_BREAKLINKS, I),
             Phase("RESET", E, Mode.PP_MODE_RESETLINKS, I),
             Phase("GIVE_WAY", E, Mode.PP_MODE_EXPLORE, E),
+            Phase("YIELD", E, Mode.PP_MODE_YIELD, E),
             Phase("REQUEST_DOOR", E, I, I),
             Phase("CABINET", E, I, I),
             Phase("RELOCATE", Mode.PC_MODE_FIT, Mode.PP_MODE_ROTATE, E),
@@ -77,7 +83,7 @@ class HospitalTaskManager(TableTaskManager):
         turn_over = lambda w: planner_done(w) or planner_error(w)  # noqa: E731
         transitions = [
             *(Transition(phase, lost, "RELOCATE", "tracking lost: stop and fit again")
-              for phase in ("PLAN", "FOLLOW", "REQUEST_DOOR", "BREAK", "GIVE_WAY", "RESET")),
+              for phase in ("PLAN", "FOLLOW", "REQUEST_DOOR", "BREAK", "GIVE_WAY", "RESET", "YIELD")),
             Transition("RELOCATE", perceptor_done, "PLAN", "fitted on the map again"),
             Transition("RELOCATE", planner_done, "ERROR", "tracking lost, and no unique fit round the last estimate"),
             Transition("RELOCATE", lambda w: planner_error(w) and self.relocate_moves >= config.max_fit_turns, "ERROR",
@@ -110,6 +116,10 @@ class HospitalTaskManager(TableTaskManager):
                        "PLAN", "the door stayed shut: go round it", self.door_refused),
             Transition("FOLLOW", lambda w: planner_error(w) or w.drive_status == Status.STATE_ERROR, "BREAK",
                        "blocked"),
+            Transition("FOLLOW", lambda w: w.yield_to is not None, "YIELD",
+                       "a person walks this way where there is no room to pass them: wait where there is"),
+            Transition("YIELD", planner_done, "FOLLOW", "no one to wait for: on along the route"),
+            Transition("YIELD", planner_error, "PLAN", "waited long enough: plan again from here"),
             Transition("BREAK", planner_done, "PLAN", "link broken"),
             Transition("BREAK", planner_error, "GIVE_WAY", "blocked by something that moves: give way"),
             Transition("GIVE_WAY", lambda w: w.planner_status in (Status.STATE_DONE, Status.STATE_ERROR), "PLAN",

@@ -21,6 +21,7 @@ from emc.world_model import WorldModel
 
 FOOTPRINT = np.array([[-0.1, -0.2], [0.1, -0.2], [0.1, 0.2], [-0.1, 0.2]])  # PICO, robot frame
 PROXIMITY_SECTORS = 36       # directions shown free or blocked on the proximity circle
+MOVING_AHEAD_S = 1.0         # s: a moving track's arrow shows where it will be this much later
 REJECTED_CROSS_M = 0.08      # m: half the size of the cross on an opening ruled out
 
 MODEL_LEGEND: list[Entry] = [
@@ -43,6 +44,8 @@ MODEL_LEGEND: list[Entry] = [
     Entry("cross", ("model_door_rejected",), "not a door"),
     Entry("arrow", ("model_exit",), "exit corridor"),
     Entry("ring", ("model_proximity", "model_proximity"), "close proximity", "thin"),
+    Entry("arrow", ("model_walking",), "moving: where in 1 s"),
+    Entry("ring", ("model_tracked", "model_tracked"), "tracked off the map"),
     Entry("dots", ("model_free",), "direction free"),
     Entry("dots", ("model_blocked",), "direction blocked"),
     Entry("line_and_dots", ("model_path",), "planned path"),
@@ -213,6 +216,20 @@ def _draw_proximity(img: np.ndarray, canvas: Canvas, world: WorldModel, robot: P
     canvas.points(img, marks[blocked], c.model_blocked, style.dot + 1)
 
 
+def _draw_people(img: np.ndarray, canvas: Canvas, world: WorldModel) -> None:
+    """What the perceptor tracks off the map (map frame): moving now (perceptor/people.py: fast
+    and straight), with an arrow to where it will be in MOVING_AHEAD_S; the rest (boxes,
+    someone standing) as rings."""
+    style, c = canvas.style, canvas.style.colour
+    for track in getattr(world, "people", ()):
+        moving = track.moving_since is not None
+        colour = c.model_walking if moving else c.model_tracked
+        canvas.circle(img, (track.x, track.y), track.radius, colour, style.line)
+        if moving:
+            ahead = (track.x + track.vx * MOVING_AHEAD_S, track.y + track.vy * MOVING_AHEAD_S)
+            canvas.arrow(img, (track.x, track.y), ahead, colour, style.line)
+
+
 def _draw_targets(img: np.ndarray, canvas: Canvas, world: WorldModel, zero: Pose) -> None:
     """The path, the next node and the destination, in the frame the robot knows itself in:
     the map once fitted, else the zero frame."""
@@ -268,6 +285,7 @@ def draw_world_model(img: np.ndarray, canvas: Canvas, world: WorldModel, *, map_
         canvas.segments(img, robot.transform_points(scan.reshape(-1, 2)), c.model_laser, style.thin)
     canvas.points(img, robot.transform_points(_laser_points(world.laser)), c.model_laser, style.dot)
     _draw_proximity(img, canvas, world, robot)
+    _draw_people(img, canvas, world)
     _draw_targets(img, canvas, world, zero)
 
     canvas.polyline(img, robot.transform_points(FOOTPRINT), c.model_robot, style.line, closed=True)

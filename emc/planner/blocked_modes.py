@@ -2,8 +2,9 @@
 PP_MODE_RESETLINKS, and PP_MODE_EXPLORE on the map: giving way), and the robot's trail they
 go back along. A part of `PathPlanner` (path_planner.py), kept apart because it is a seam of
 its own: it works on the planner's graph, route and trail (`graph`, `_route`, `_index`,
-`_from_node`, `_leg_broken`, `_leg_blocked`, `_detour`, `_retreating`, `_detour_heading`, `_trail`, `config`)
-and on `_break_shut_doors` and `_route_to_cabinet`, all of which PathPlanner sets up. Where
+`_from_node`, `config`; and its own `_leg_broken`, `_leg_blocked`, `_detour`, `_retreating`,
+`_detour_heading`, `_trail`, set up by `_init_blocked`) and on `_break_shut_doors` and
+`_route_to_cabinet`, which PathPlanner sets up. Where
 to go when giving way is computed by the pure functions of give_way.py."""
 from __future__ import annotations
 
@@ -18,6 +19,14 @@ from emc.world_model import Status, WorldModel
 
 
 class BlockedModes:
+    def _init_blocked(self) -> None:
+        self._detour: list[np.ndarray] = []      # waypoints round something that moves
+        self._retreating = False                 # the detour goes back the way the robot came
+        self._detour_heading: float | None = None  # the heading held along the detour (sideways through a gap)
+        self._trail: list[np.ndarray] = []       # where the robot drove on the map, newest last
+        self._leg_broken: set[tuple[int, int]] = set()  # links broken on the way to this cabinet
+        self._leg_blocked: list[np.ndarray] = []         # where the robot was blocked on the way there
+
     def _break_links(self, world: WorldModel, pose: Pose) -> None:
         """The robot could not get past: break the link it was on, and any link through the
         obstacle just ahead of it (the link to the next node when it came from the start spot).

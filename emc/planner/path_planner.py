@@ -58,12 +58,8 @@ class PathPlanner(BlockedModes, YieldMode):
         self._route: list[int] = []              # node indices of the path being followed
         self._index = 0                          # the next node's position in _route
         self._from_node: int | None = None       # the node last passed (None: from the start spot)
-        self._detour: list[np.ndarray] = []      # waypoints round something that moves
-        self._retreating = False                 # the detour goes back the way the robot came
-        self._detour_heading: float | None = None  # the heading held along the detour (sideways through a gap)
-        self._trail: list[np.ndarray] = []       # where the robot drove on the map, newest last
-        self._leg_broken: set[tuple[int, int]] = set()  # links broken on the way to this cabinet
-        self._leg_blocked: list[np.ndarray] = []         # where the robot was blocked on the way there
+        self._init_blocked()
+        self._init_yield()
         self._follows = 0                                # PP_MODE_FOLLOW steps so far (shortcuts every few)
         self._turned = 0.0
         self._last_heading: float | None = None
@@ -76,12 +72,6 @@ class PathPlanner(BlockedModes, YieldMode):
         self._pending_doors: frozenset[int] = frozenset()   # doorways seen shut that may still be asked
         self._cut: tuple[list[int], int, np.ndarray] | None = None   # (route, index, point): _cut_point
         self._tolled_doors: frozenset[int] = frozenset()    # ... every one that was when a route was planned
-        self._yield_way: list[np.ndarray] | None = None  # yielding to a person (yield_mode.py): the way aside,
-        self._hold: list[np.ndarray] | None = None       # what is left of it (or where the robot stands),
-        self._aside = False                              # whether that is aside, off their line,
-        self._passing = False                            # driving the lane past them,
-        self._yield_since = 0.0                          # and since when
-        self._yielded: set[int] = set()          # the people (track idents) yielded to once already
 
     def step(self, world: WorldModel) -> None:
         mode = world.planner_mode

@@ -7,7 +7,7 @@ lane past them.
 A part of `PathPlanner` (path_planner.py), kept apart as a seam of its own: it works on the
 planner's route and trail (`graph`, `_route`, `_index`, `_cut_point`, `_trail`, `config`) and
 keeps its own state (`_yield_way`, `_hold`, `_aside`, `_passing`, `_yield_since`,
-`_yielded`), which PathPlanner sets up."""
+`_yielded`, set up by `_init_yield`)."""
 from __future__ import annotations
 
 import math
@@ -25,6 +25,14 @@ DIAGONAL_HALF_WIDTH = float(np.hypot(FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y))
 
 
 class YieldMode:
+    def _init_yield(self) -> None:
+        self._yield_way: list[np.ndarray] | None = None  # yielding to a person: the way aside,
+        self._hold: list[np.ndarray] | None = None       # what is left of it (or where the robot stands),
+        self._aside = False                              # whether that is aside, off their line,
+        self._passing = False                            # driving the lane past them,
+        self._yield_since = 0.0                          # and since when
+        self._yielded: set[int] = set()          # the people (track idents) yielded to once already
+
     def _room(self) -> Room:
         h = self.config.hospital
         spread = np.arange(0.0, h.yield_lane_spread + 1e-9, h.yield_lane_step)

@@ -180,6 +180,8 @@ class LocalizeConfig:
 class DriveConfig:
     max_speed: float = rng(0.0, 10.0, lo_open=True)
     slow_radius: float = rng(0.0, 10.0, lo_open=True)        # divides
+    arrive_deceleration: float = rng(0.0, 100.0, lo_open=True)
+    arrive_gain: float = rng(0.0, 1000.0, lo_open=True)
     repulsion_influence: float = rng(0.0, 10.0, lo_open=True)  # divides
     repulsion_gain: float = rng(0.0, 10.0)
     guard_margin: float = rng(0.0, 1.0)

@@ -185,3 +185,23 @@ def test_stale_scans_stop_the_drive_and_do_not_count_as_no_progress():
     w.scan_stale = False
     drive.step(w)
     assert w.drive_status == Status.STATE_BUSY and w.command.vx > 0.0
+
+
+def test_arrival_speed_brakes_late_at_the_deceleration_and_settles_linearly():
+    decel, gain = CONFIG.drive.arrive_deceleration, CONFIG.drive.arrive_gain
+    assert pf.arrival_speed(2.0, 0.9, decel, gain) == 0.9                     # far out: full speed
+    assert pf.arrival_speed(0.2, 0.9, decel, gain) == pytest.approx(math.sqrt(2 * decel * 0.2))
+    assert pf.arrival_speed(0.02, 0.9, decel, gain) == pytest.approx(gain * 0.02)   # the last centimetres
+    assert pf.arrival_speed(0.0, 0.9, decel, gain) == 0.0
+
+
+def test_the_approach_to_a_destination_keeps_top_speed_until_braking_is_due():
+    # 0.3 m before the destination the diagonal's 0.71 m/s still stops there at 1 m/s^2
+    # (0.77 m/s would); the linear slow-down from 0.5 m out asked for 0.54 m/s there
+    drive = DriveController(CONFIG.drive, CONFIG.robot)
+    w = world_at(Pose(0.3 / math.sqrt(2), 0.3 / math.sqrt(2), 0.0))
+    drive.step(w)
+    assert math.hypot(w.command.vx, w.command.vy) == pytest.approx(math.hypot(0.5, 0.5), abs=1e-6)
+    w = world_at(Pose(0.12, 0.0, 0.0))     # near the stop: slower than top speed, still moving on
+    drive.step(w)
+    assert 0.3 < w.command.vx < 0.5

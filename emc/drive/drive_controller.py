@@ -103,7 +103,7 @@ class DriveController:
         `squeeze` allows the turns that fit the footprint into a narrow mouth (DC_MODE_SQUEEZE)."""
         c = self.config
         laser = None if fov is None or increment <= 0.0 else (fov[0], fov[1], increment)
-        velocity = pf.attraction(target_xy, c.max_speed, c.slow_radius if final else 0.0)
+        velocity = pf.attraction(target_xy, c.max_speed, c.arrive_deceleration if final else 0.0, c.arrive_gain)
         push = pf.repulsion(points, HALF_X, HALF_Y, c.repulsion_influence, c.repulsion_gain, laser, BLIND_GAP_CAP)
         if final:  # a destination may lie close to something (a cabinet): fade the push out on arrival
             push = push * min(1.0, float(np.hypot(*target_xy)) / c.slow_radius) ** 2

@@ -52,14 +52,24 @@ def _distance_to_box(x: np.ndarray, y: np.ndarray, half_x: float, half_y: float)
     return np.hypot(np.maximum(np.abs(x) - half_x, 0.0), np.maximum(np.abs(y) - half_y, 0.0))
 
 
-def attraction(target: np.ndarray, speed: float, slow_radius: float) -> np.ndarray:
-    """Velocity towards `target` (robot frame): full speed far away, slowing linearly
-    within slow_radius of it (slow_radius 0: never slow down)."""
+def attraction(target: np.ndarray, speed: float, deceleration: float = 0.0, gain: float = 0.0) -> np.ndarray:
+    """Velocity towards `target` (robot frame): full speed far away; with a deceleration
+    given (a destination to stop at), no faster than `arrival_speed` allows."""
     dist = float(np.hypot(*target))
     if dist < 1e-9:
         return np.zeros(2)
-    scale = speed if slow_radius <= 0 else speed * min(1.0, dist / slow_radius)
+    scale = speed if deceleration <= 0 else arrival_speed(dist, speed, deceleration, gain)
     return target / dist * scale
+
+
+def arrival_speed(distance: float, speed: float, deceleration: float, gain: float) -> float:
+    """The speed to approach a stop `distance` ahead with: `speed` until braking at
+    `deceleration` is due (sqrt(2 a d), the fastest speed that still stops there), and in
+    the last centimetres, where that root is steeper than a 20 Hz loop can follow, no more
+    than `gain` times the distance (a linear approach that settles without overshoot). A
+    linear slow-down from far out (0.9 m/s times d / 0.5 m before) reached top speed's
+    0.71 only 0.39 m out and crept the rest: 0.65 s from there to 0.1 m instead of 0.4."""
+    return min(speed, math.sqrt(2.0 * deceleration * max(distance, 0.0)), gain * distance)
 
 
 def repulsion(points: np.ndarray, half_x: float, half_y: float, influence: float, gain: float,

@@ -100,14 +100,20 @@ def velocity(history: tuple[tuple[float, ...], ...], min_span: float) -> tuple[f
     seconds (two centres a scan apart, each a centimetre off, would make a box walk at 0.4 m/s)."""
     if len(history) < 2 or history[-1][0] - history[0][0] < min_span:
         return None
-    h = np.asarray(history, dtype=float)[:, :3]
-    t = h[:, 0] - h[:, 0].mean()
-    spread = float(t @ t)
+    # plain floats: a few centres a call, where numpy's per-call cost outweighs the sums
+    n = len(history)
+    t0 = sum(h[0] for h in history) / n
+    x0 = sum(h[1] for h in history) / n
+    y0 = sum(h[2] for h in history) / n
+    t = [h[0] - t0 for h in history]
+    x = [h[1] - x0 for h in history]
+    y = [h[2] - y0 for h in history]
+    spread = sum(a * a for a in t)
     if spread <= 1e-12:
         return None
-    x, y = h[:, 1] - h[:, 1].mean(), h[:, 2] - h[:, 2].mean()
-    vx, vy = float(t @ x / spread), float(t @ y / spread)
-    residual = float(np.sqrt(np.mean((x - vx * t) ** 2 + (y - vy * t) ** 2)))
+    vx = sum(a * b for a, b in zip(t, x)) / spread
+    vy = sum(a * b for a, b in zip(t, y)) / spread
+    residual = math.sqrt(sum((b - vx * a) ** 2 + (c - vy * a) ** 2 for a, b, c in zip(t, x, y)) / n)
     return vx, vy, residual
 
 

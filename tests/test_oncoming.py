@@ -12,7 +12,7 @@ import pytest
 from emc.app import run_trial
 from emc.config import load_config
 from emc.perceptor.people import Track
-from emc.planner.oncoming import Room, passable_at, passing_lane, pauses_at, side_spot, walking_towards, way_points
+from emc.planner.oncoming import Room, passing_lane, pauses_at, side_spot, walking_towards, way_points
 from sim.variants import hospital_2019_variants
 from sim.world import parse_world
 
@@ -47,11 +47,11 @@ def test_a_person_stops_for_the_robot_where_the_two_come_pause_reach_apart():
 def test_a_lane_beside_the_person_is_needed_and_a_box_beside_their_line_takes_it():
     person = walker(0.6, 0.0, 0.0, 0.4)
     # 1.6 m hallway, the person 0.6 m from the west wall: the east side has 0.8 m, the diagonal fits
-    assert passable_at(person, 10.0, 1.0, lambda p: hallway(p), [], ROOM, 0.1, 0.1)
+    assert passing_lane(person, 10.0, 1.0, lambda p: hallway(p), [], ROOM, 0.1, 0.1) is not None
     # a box against the east wall where they stand: 0.4 m west, 0.25 m east, neither fits
-    assert not passable_at(person, 10.0, 1.0, lambda p: hallway(p), [box(1.35, 1.0)], ROOM, 0.1, 0.1)
+    assert passing_lane(person, 10.0, 1.0, lambda p: hallway(p), [box(1.35, 1.0)], ROOM, 0.1, 0.1) is None
     # standing 1 m before the box, they leave the east lane free
-    assert passable_at(person, 10.0, 0.0, lambda p: hallway(p), [box(1.35, 1.0)], ROOM, 0.1, 0.1)
+    assert passing_lane(person, 10.0, 0.0, lambda p: hallway(p), [box(1.35, 1.0)], ROOM, 0.1, 0.1) is not None
 
 
 def test_the_lane_past_a_person_runs_on_the_side_with_room_from_beside_them_to_past_them():

@@ -57,6 +57,7 @@ class Perceptor:
         self._fit_origin: Pose | None = None      # zero-frame pose of the first scan gathered for the fit
         self._scans = 0
         self._points = np.empty((0, 2))          # this scan's valid beams, robot frame
+        self._ranges = np.empty(0)               # ... and their distances from the robot
         self._memory = Memory()                  # clutter seen and now behind the robot (zero frame)
         self._map_walls: np.ndarray | None = None  # the global map's walls and cabinets (S, 2, 2)
         self._map_bounds: tuple[np.ndarray, np.ndarray] | None = None  # their bounding boxes (face_bounds)
@@ -200,7 +201,7 @@ class Perceptor:
         in blobs, matched to the tracks of the scans before (perceptor/people.py)."""
         c = self.config.people
         beams = self._points[::c.beam_stride]
-        points = beams[np.hypot(beams[:, 0], beams[:, 1]) <= c.reach]
+        points = beams[self._ranges[::c.beam_stride] <= c.reach]
         here = world.map_pose            # the scan's points are in its robot frame (_scan_points)
         on_map = here.transform_points(points) if len(points) else points
         clutter = on_map[self._distance_field(world).lookup(on_map) > c.off_map] if len(on_map) else on_map
@@ -219,6 +220,7 @@ class Perceptor:
         radius = p.surroundings_radius
         # each point's distance once, for close_proximity's filter and the clutter's (the same numbers)
         ranges = np.hypot(self._points[:, 0], self._points[:, 1])
+        self._ranges = ranges            # the people tracker's too, later this scan
         parts = [self._points[ranges <= radius]]
         if world.global_map is not None:
             # only where there is clutter the map does not know (boxes, people, shut doors): in

@@ -1,18 +1,16 @@
-"""Someone walking towards the robot along its way, through a stretch too narrow to pass
-them: where is the room to let them come through, and when have they come through?
+"""Someone walking towards the robot along its way: where will they stop for the robot, is
+there a lane past them there, and where could the robot stand aside to let them walk by?
 
-A person pauses while the robot stands close in front of them, and a robot that meets them
+A person pauses while the robot is close in front of them, and a robot that meets them
 where there is no room beside them for its footprint can neither pass nor turn: both wait
 (the 2019 hallway, a box beside the person's line). Met where there is room, the paused
-person is passed on the side with room. So the planner asks, while it follows its route,
-whether a person walking its way (perceptor/people.py: walking for a while, towards the
-robot, with the way ahead crossing their line of walking in front of them) will be met
-in a narrow stretch: a point of the way between the robot and the person beside which the
-person, put on their line of walking there, would leave no lane on either side that the
-robot's footprint fits (the map's clearance and the other things tracked, boxes). If so,
-and the robot stands where there is room itself, far enough from that stretch that a
-person pausing before the robot has come out of it, the robot waits there until the
-narrow stretch is behind the person.
+person is passed on the side with room. So the planner (yield_mode.py) asks, while it
+follows its route, about a person walking its way (`walking_towards`: walking for a while,
+towards the robot, the way ahead crossing their line of walking in front of them): where
+will they stop for it (`pauses_at`: once the two are `pause_reach` apart, the robot driving
+on), and is there a straight lane beside them there that the robot's footprint fits
+(`passing_lane`: the map's clearance and the other things tracked, boxes)? If not, it stands
+aside, off their line (`side_spot`), or waits where it is until there would be one.
 
 Pure functions on map-frame arrays and people.Track."""
 from __future__ import annotations
@@ -32,6 +30,29 @@ class Room:
     tracked things, its centre `offsets` (m beyond the person's radius plus half_width) tried."""
     half_width: float
     offsets: tuple[float, ...]
+
+
+def _walking_line(person: Track, now: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the person is at `now`, the unit direction they walk in, and its left normal."""
+    p = np.array(person.at(now))
+    u = np.array((person.vx, person.vy)) / max(person.speed, 1e-9)
+    return p, u, np.array((-u[1], u[0]))
+
+
+def _discs(others: list[Track], now: float) -> np.ndarray:
+    """(K, 3): each other tracked thing at `now` as (x, y, radius)."""
+    return np.array([(*o.at(now), o.radius) for o in others]).reshape(-1, 3)
+
+
+def _clear(points: np.ndarray, clearance_at: Callable[[np.ndarray], np.ndarray], discs: np.ndarray,
+           half_width: float) -> np.ndarray:
+    """(M,): whether each point is `half_width` clear on the raster and of every disc."""
+    ok = clearance_at(points) >= half_width
+    if len(discs):
+        gap = np.hypot(points[:, None, 0] - discs[None, :, 0], points[:, None, 1] - discs[None, :, 1]) \
+            - discs[None, :, 2]
+        ok &= gap.min(axis=1) >= half_width
+    return ok
 
 
 def way_points(here: np.ndarray, ahead: np.ndarray, step: float, length: float) -> np.ndarray:
@@ -58,8 +79,7 @@ def walking_towards(people: list[Track], here: np.ndarray, way: np.ndarray, now:
     for person in people:
         if not person.walking(now, walk_time) or person.speed < min_speed:
             continue
-        p = np.array(person.at(now))
-        u = np.array((person.vx, person.vy)) / person.speed
+        p, u, _ = _walking_line(person, now)
         if float((here - p) @ u) <= 0.0:
             continue                                  # the robot is behind them
         rel = way - p
@@ -94,31 +114,18 @@ def passing_lane(person: Track, now: float, station: float, clearance_at: Callab
     out that is clear (room to spare for the drive, which slows near what it passes), the left
     side first. Returned as the lane's point beside them and its end past them (the robot
     comes from where they walk to); None: no lane on either side."""
-    p = np.array(person.at(now))
-    u = np.array((person.vx, person.vy)) / max(person.speed, 1e-9)
-    n = np.array((-u[1], u[0]))
+    p, u, n = _walking_line(person, now)
     reach = person.radius + length
     stations = station + np.arange(-reach, reach + 1e-9, step)
     foot = p + np.outer(stations, u)
-    discs = np.array([(*o.at(now), o.radius) for o in others]).reshape(-1, 3)
+    discs = _discs(others, now)
     for side in (1.0, -1.0):
         for offset in sorted(room.offsets, reverse=True):
             out = side * (person.radius + room.half_width + offset) * n
             lane = foot + out
-            ok = clearance_at(lane) >= room.half_width
-            if len(discs):
-                gap = np.hypot(lane[:, None, 0] - discs[None, :, 0], lane[:, None, 1] - discs[None, :, 1]) \
-                    - discs[None, :, 2]
-                ok &= gap.min(axis=1) >= room.half_width
-            if ok.all():
+            if _clear(lane, clearance_at, discs, room.half_width).all():
                 return p + station * u + out, lane[0]
     return None
-
-
-def passable_at(person: Track, now: float, station: float, clearance_at: Callable[[np.ndarray], np.ndarray],
-                others: list[Track], room: Room, length: float, step: float) -> bool:
-    """Whether there is a passing_lane past the person standing at `station`."""
-    return passing_lane(person, now, station, clearance_at, others, room, length, step) is not None
 
 
 def side_spot(person: Track, now: float, here: np.ndarray, clearance_at: Callable[[np.ndarray], np.ndarray],
@@ -126,11 +133,9 @@ def side_spot(person: Track, now: float, here: np.ndarray, clearance_at: Callabl
     """The nearest point square to the person's line of walking from `here`, within `reach`,
     at least `aside` from that line (they walk past it without pausing), with `half_width`
     clear on the raster and from every other tracked thing all the way there; None if none."""
-    p = np.array(person.at(now))
-    u = np.array((person.vx, person.vy)) / max(person.speed, 1e-9)
-    n = np.array((-u[1], u[0]))
+    p, _, n = _walking_line(person, now)
     lateral = float((here - p) @ n)
-    discs = np.array([(*o.at(now), o.radius) for o in others]).reshape(-1, 3)
+    discs = _discs(others, now)
     best = None
     for side in (1.0, -1.0):
         # the first step from here that is `aside` off their line on this side, then on out to reach
@@ -140,12 +145,9 @@ def side_spot(person: Track, now: float, here: np.ndarray, clearance_at: Callabl
         for shift in np.arange(first, reach + 1e-9, step):
             if best is not None and shift >= best[0]:
                 break
-            ends = here + side * np.outer(np.arange(0.0, shift + 1e-9, step / 2) , n)   # the way there
+            ends = here + side * np.outer(np.arange(0.0, shift + 1e-9, step / 2), n)   # the way there
             ends = np.vstack((ends, here + side * shift * n))
-            clear = clearance_at(ends) >= half_width
-            if len(discs):
-                gap = np.hypot(ends[:, None, 0] - discs[None, :, 0], ends[:, None, 1] - discs[None, :, 1]) - discs[None, :, 2]
-                clear &= gap.min(axis=1) >= half_width
+            clear = _clear(ends, clearance_at, discs, half_width)
             if clear[-1] and clear[1:].all():
                 best = (shift, here + side * shift * n)
                 break

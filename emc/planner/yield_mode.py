@@ -7,7 +7,7 @@ lane past them.
 A part of `PathPlanner` (path_planner.py), kept apart as a seam of its own: it works on the
 planner's route and trail (`graph`, `_route`, `_index`, `_cut_point`, `_trail`, `config`) and
 keeps its own state (`_yield_way`, `_hold`, `_aside`, `_passing`, `_yield_since`,
-`_yielded`, set up by `_init_yield`)."""
+`_yielded`, and `_lane_room` from the config, set up by `_init_yield`)."""
 from __future__ import annotations
 
 import math
@@ -16,7 +16,7 @@ import numpy as np
 
 from emc.geometry import FOOTPRINT_HALF_X, FOOTPRINT_HALF_Y, Pose, wrap_angle
 from emc.perceptor.people import Track
-from emc.planner.oncoming import Room, passable_at, passing_lane, pauses_at, side_spot, walking_towards, way_points
+from emc.planner.oncoming import Room, passing_lane, pauses_at, side_spot, walking_towards, way_points
 from emc.planner.route import DIAGONAL
 from emc.world_model import Status, WorldModel
 
@@ -32,11 +32,9 @@ class YieldMode:
         self._passing = False                            # driving the lane past them,
         self._yield_since = 0.0                          # and since when
         self._yielded: set[int] = set()          # the people (track idents) yielded to once already
-
-    def _room(self) -> Room:
         h = self.config.hospital
         spread = np.arange(0.0, h.yield_lane_spread + 1e-9, h.yield_lane_step)
-        return Room(DIAGONAL_HALF_WIDTH + h.yield_lane_margin, tuple(float(o) for o in spread))
+        self._lane_room = Room(DIAGONAL_HALF_WIDTH + h.yield_lane_margin, tuple(float(o) for o in spread))
 
     def _way_ahead(self, here: np.ndarray) -> np.ndarray:
         """The route ahead of the robot as points yield_step apart, yield_look long."""
@@ -50,13 +48,14 @@ class YieldMode:
     def _others(self, world: WorldModel, person: Track) -> list[Track]:
         return [t for t in world.people if t.ident != person.ident]
 
-    def _passable_if_driving_on(self, world: WorldModel, person: Track, here: np.ndarray, speed: float) -> bool:
-        """Whether the person would stop for the robot (driving on towards them at `speed`;
-        0: waiting where it is) where there is a lane beside them."""
+    def _lane_if_driving_on(self, world: WorldModel, person: Track, here: np.ndarray,
+                            speed: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """The lane past the person (oncoming.passing_lane) where they would stop for the robot
+        driving on towards them at `speed` (0: waiting where it is); None: no lane there."""
         h = self.config.hospital
         station = pauses_at(person, world.time, here, speed, h.yield_pause_reach)
-        return passable_at(person, world.time, station, self.graph.roadmap.clearance.at, self._others(world, person),
-                           self._room(), h.yield_lane_beyond, h.yield_step)
+        return passing_lane(person, world.time, station, self.graph.roadmap.clearance.at, self._others(world, person),
+                            self._lane_room, h.yield_lane_beyond, h.yield_step)
 
     def _check_oncoming(self, world: WorldModel, pose: Pose) -> None:
         """world.yield_to: a person walking this way (not yielded to before) whom the robot,
@@ -74,13 +73,13 @@ class YieldMode:
         person = walking_towards(walkers, here, self._way_ahead(here), world.time, walk, h.yield_min_speed,
                                  h.yield_crossing)
         if person is None or person.ident in self._yielded \
-                or self._passable_if_driving_on(world, person, here, h.yield_robot_speed):
+                or self._lane_if_driving_on(world, person, here, h.yield_robot_speed) is not None:
             return
         # off their line they walk past without pausing (and whoever follows them too): a spot
         # aside from here, or from a point of the trail the robot came along; on their line they
         # stop before the robot, which passes them where it waits if there is a lane there
         self._yield_way = self._aside_way(world, person, here)
-        if self._yield_way is None and not self._passable_if_driving_on(world, person, here, 0.0):
+        if self._yield_way is None and self._lane_if_driving_on(world, person, here, 0.0) is None:
             return
         world.yield_to = person.ident
 
@@ -90,7 +89,7 @@ class YieldMode:
         from which the route's next target can be driven to straight: the breadcrumbs back to
         it, then the spot. None: nowhere."""
         h = self.config.hospital
-        others, half_width = self._others(world, person), self._room().half_width
+        others, half_width = self._others(world, person), self._lane_room.half_width
         # the drive arrives within its tolerance of the spot: that much farther out
         aside = h.yield_aside + self.config.drive.arrive_distance
         back, walked, last = [], 0.0, here
@@ -150,9 +149,7 @@ class YieldMode:
         if person is not None and not self._aside:
             # on their line: once driving on would meet them where there is a lane beside them,
             # the robot takes that lane (the route may pass them on the other, narrow side)
-            station = pauses_at(person, world.time, here, h.yield_robot_speed, h.yield_pause_reach)
-            lane = passing_lane(person, world.time, station, self.graph.roadmap.clearance.at,
-                                self._others(world, person), self._room(), h.yield_lane_beyond, h.yield_step)
+            lane = self._lane_if_driving_on(world, person, here, h.yield_robot_speed)
             if lane is not None:
                 self._hold, self._passing = list(lane), True
                 world.planner_status = Status.STATE_BUSY
